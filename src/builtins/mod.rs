@@ -1,0 +1,1 @@
+//! (module builtins: to be written; see docs/architecture.md)

@@ -1,0 +1,1 @@
+//! (module check: to be written; see docs/architecture.md)

@@ -1,0 +1,1 @@
+//! (module integrate: to be written; see docs/architecture.md)

@@ -1,0 +1,1 @@
+//! (module ir: to be written; see docs/architecture.md)

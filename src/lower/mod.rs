@@ -1,0 +1,1 @@
+//! (module lower: to be written; see docs/architecture.md)

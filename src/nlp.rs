@@ -1,0 +1,162 @@
+//! The NLP interface between the transcription (producer) and the SQP solver (consumer).
+//!
+//! Problem form: minimise f(x) subject to g_l <= g(x) <= g_u and x_l <= x <= x_u.
+//! Infinite bounds are `f64::INFINITY` / `f64::NEG_INFINITY` (never huge finite numbers);
+//! an equality row has g_l == g_u. The constraint Jacobian has a fixed sparsity pattern in
+//! compressed sparse column (CSC) form, computed once. The variables are partitioned into
+//! Hessian blocks: the Lagrangian Hessian has no entry between two different blocks, so a
+//! block-wise quasi-Newton approximation is exact in structure.
+//!
+//! This module only defines the contract and small helpers; it knows neither how an NLP is
+//! built (transcription) nor how it is solved (sqp).
+
+use crate::diag::Span;
+use std::ops::Range;
+
+/// Sparsity pattern of an `n_rows x n_cols` matrix in CSC form: the row indices of column `j`
+/// are `row_idx[col_ptr[j]..col_ptr[j+1]]`, strictly increasing within a column.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct CscPattern {
+    pub n_rows: usize,
+    pub n_cols: usize,
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
+}
+
+impl CscPattern {
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Builds a pattern from (row, col) pairs in any order; duplicates are merged.
+    pub fn from_triplets(n_rows: usize, n_cols: usize, entries: &[(usize, usize)]) -> CscPattern {
+        let mut sorted: Vec<(usize, usize)> = entries.iter().map(|&(r, c)| (c, r)).collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        let mut col_ptr = vec![0usize; n_cols + 1];
+        let mut row_idx = Vec::with_capacity(sorted.len());
+        for &(c, r) in &sorted {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+        }
+        for j in 0..n_cols {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        CscPattern { n_rows, n_cols, col_ptr, row_idx }
+    }
+
+    /// Position of entry (row, col) in the value array, if it is in the pattern.
+    pub fn find(&self, row: usize, col: usize) -> Option<usize> {
+        let range = self.col_ptr[col]..self.col_ptr[col + 1];
+        self.row_idx[range.clone()].binary_search(&row).ok().map(|k| range.start + k)
+    }
+}
+
+/// What a variable or a constraint row is, for reports and infeasibility messages:
+/// e.g. phase `boost`, node 3, `continuity of m`, with the source span of its declaration.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct RowLabel {
+    /// Phase name, or empty for mission-level rows and variables.
+    pub phase: String,
+    /// Shooting node or interval index within the phase, if the row belongs to one.
+    pub node: Option<usize>,
+    /// Human-readable name, e.g. `continuity of m`, `final perigee_alt == 600 [km]`, `payload2`.
+    pub name: String,
+    /// Where the row or variable was declared, if it came from source.
+    pub span: Option<Span>,
+    /// The unit its values are reported in (e.g. `kg`, `m/s`), empty when dimensionless.
+    pub unit: String,
+}
+
+/// Why an evaluation failed: a NaN or infinity, an integrator failure, a table left its range
+/// with no extrapolation. Carries where it happened, for the user.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalError {
+    pub message: String,
+    /// The source expression that produced the bad value, if known.
+    pub span: Option<Span>,
+}
+
+impl std::fmt::Display for EvalError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for EvalError {}
+
+/// The NLP as the SQP sees it. All slices passed in have the documented lengths; an
+/// implementation may cache work between `eval_functions` and `eval_derivatives` at the same
+/// `x` but must return correct values whatever the call order.
+pub trait Nlp {
+    fn n_vars(&self) -> usize;
+    fn n_cons(&self) -> usize;
+
+    /// Variable bounds (`x_l`, `x_u`), each of length `n_vars`.
+    fn var_bounds(&self) -> (&[f64], &[f64]);
+    /// Constraint bounds (`g_l`, `g_u`), each of length `n_cons`.
+    fn con_bounds(&self) -> (&[f64], &[f64]);
+
+    /// The starting point (the guess), length `n_vars`.
+    fn initial_point(&self) -> Vec<f64>;
+
+    /// Objective value and constraint values `g` (length `n_cons`) at `x`.
+    fn eval_functions(&mut self, x: &[f64], g: &mut [f64]) -> Result<f64, EvalError>;
+
+    /// Objective gradient (length `n_vars`) and the Jacobian values in the order of
+    /// `jacobian_pattern()` (length `nnz`) at `x`.
+    fn eval_derivatives(
+        &mut self,
+        x: &[f64],
+        grad_f: &mut [f64],
+        jac_values: &mut [f64],
+    ) -> Result<(), EvalError>;
+
+    /// The fixed CSC pattern of the constraint Jacobian (`n_cons x n_vars`).
+    fn jacobian_pattern(&self) -> &CscPattern;
+
+    /// Partition of `0..n_vars` into Hessian blocks, as contiguous ranges in increasing order.
+    /// The default is one dense block (an unstructured NLP).
+    fn hessian_blocks(&self) -> Vec<Range<usize>> {
+        vec![0..self.n_vars()]
+    }
+
+    /// Nominal magnitude of each variable (positive; 1.0 when nothing is known), used for
+    /// scaling: the solver works with x / nominal.
+    fn var_nominal(&self) -> Vec<f64> {
+        vec![1.0; self.n_vars()]
+    }
+
+    /// Nominal magnitude of each constraint row, or `None` to let the solver choose
+    /// (clipped gradient-based scaling). Continuity rows take their state's nominal value.
+    fn con_nominal(&self) -> Vec<Option<f64>> {
+        vec![None; self.n_cons()]
+    }
+
+    /// Labels of the variables (length `n_vars`); default: `x[i]`.
+    fn var_labels(&self) -> Vec<RowLabel> {
+        (0..self.n_vars()).map(|i| RowLabel { name: format!("x[{i}]"), ..Default::default() }).collect()
+    }
+
+    /// Labels of the constraint rows (length `n_cons`); default: `g[i]`.
+    fn con_labels(&self) -> Vec<RowLabel> {
+        (0..self.n_cons()).map(|i| RowLabel { name: format!("g[{i}]"), ..Default::default() }).collect()
+    }
+
+    /// Lower-triangle CSC pattern of the exact Lagrangian Hessian, if the NLP provides one.
+    fn hessian_pattern(&self) -> Option<&CscPattern> {
+        None
+    }
+
+    /// Values of the exact Hessian of `obj_factor * f + sum(lambda_i * g_i)` in the order of
+    /// `hessian_pattern()`. Only called when `hessian_pattern()` is `Some`.
+    fn eval_hessian(
+        &mut self,
+        _x: &[f64],
+        _obj_factor: f64,
+        _lambda: &[f64],
+        _values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        Err(EvalError { message: "this NLP provides no exact Hessian".into(), span: None })
+    }
+}

@@ -1,0 +1,1 @@
+//! (module report: to be written; see docs/architecture.md)

@@ -1,0 +1,1 @@
+//! (module sqp: to be written; see docs/architecture.md)

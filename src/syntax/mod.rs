@@ -1,0 +1,1 @@
+//! (module syntax: to be written; see docs/architecture.md)

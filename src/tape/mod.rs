@@ -1,0 +1,1 @@
+//! (module tape: to be written; see docs/architecture.md)

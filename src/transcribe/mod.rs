@@ -1,0 +1,1 @@
+//! (module transcribe: to be written; see docs/architecture.md)
