@@ -60,7 +60,7 @@ fn back_end_does_not_import_the_front_end() {
     let back_end = ["src/tape", "src/integrate", "src/transcribe", "src/sqp", "src/builtins"];
     let front = ["crate::syntax", "crate::check"];
     let mut found = Vec::new();
-    for path in project_files(&back_end).into_iter().chain(project_files(&[]).into_iter()) {
+    for path in project_files(&back_end) {
         let text = fs::read_to_string(&path).unwrap_or_default();
         for (i, line) in text.lines().enumerate() {
             if front.iter().any(|f| line.contains(f)) {
