@@ -117,6 +117,8 @@ pub trait Nlp {
 
     /// Partition of `0..n_vars` into Hessian blocks, as contiguous ranges in increasing order.
     /// The default is one dense block (an unstructured NLP).
+    // A one-element vector holding one range is meant here, not a vector of indices.
+    #[allow(clippy::single_range_in_vec_init)]
     fn hessian_blocks(&self) -> Vec<Range<usize>> {
         vec![0..self.n_vars()]
     }
