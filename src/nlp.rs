@@ -42,13 +42,21 @@ impl CscPattern {
         for j in 0..n_cols {
             col_ptr[j + 1] += col_ptr[j];
         }
-        CscPattern { n_rows, n_cols, col_ptr, row_idx }
+        CscPattern {
+            n_rows,
+            n_cols,
+            col_ptr,
+            row_idx,
+        }
     }
 
     /// Position of entry (row, col) in the value array, if it is in the pattern.
     pub fn find(&self, row: usize, col: usize) -> Option<usize> {
         let range = self.col_ptr[col]..self.col_ptr[col + 1];
-        self.row_idx[range.clone()].binary_search(&row).ok().map(|k| range.start + k)
+        self.row_idx[range.clone()]
+            .binary_search(&row)
+            .ok()
+            .map(|k| range.start + k)
     }
 }
 
@@ -137,12 +145,22 @@ pub trait Nlp {
 
     /// Labels of the variables (length `n_vars`); default: `x[i]`.
     fn var_labels(&self) -> Vec<RowLabel> {
-        (0..self.n_vars()).map(|i| RowLabel { name: format!("x[{i}]"), ..Default::default() }).collect()
+        (0..self.n_vars())
+            .map(|i| RowLabel {
+                name: format!("x[{i}]"),
+                ..Default::default()
+            })
+            .collect()
     }
 
     /// Labels of the constraint rows (length `n_cons`); default: `g[i]`.
     fn con_labels(&self) -> Vec<RowLabel> {
-        (0..self.n_cons()).map(|i| RowLabel { name: format!("g[{i}]"), ..Default::default() }).collect()
+        (0..self.n_cons())
+            .map(|i| RowLabel {
+                name: format!("g[{i}]"),
+                ..Default::default()
+            })
+            .collect()
     }
 
     /// Lower-triangle CSC pattern of the exact Lagrangian Hessian, if the NLP provides one.
@@ -159,6 +177,9 @@ pub trait Nlp {
         _lambda: &[f64],
         _values: &mut [f64],
     ) -> Result<(), EvalError> {
-        Err(EvalError { message: "this NLP provides no exact Hessian".into(), span: None })
+        Err(EvalError {
+            message: "this NLP provides no exact Hessian".into(),
+            span: None,
+        })
     }
 }

@@ -5,7 +5,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = fs::read_dir(dir) else { return };
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
     for entry in entries.flatten() {
         let path = entry.path();
         if path.is_dir() {
@@ -36,7 +38,10 @@ fn every_source_file_has_a_module_doc() {
             missing.push(path.display().to_string());
         }
     }
-    assert!(missing.is_empty(), "files without a `//!` module doc: {missing:#?}");
+    assert!(
+        missing.is_empty(),
+        "files without a `//!` module doc: {missing:#?}"
+    );
 }
 
 #[test]
@@ -52,12 +57,21 @@ fn no_ignored_or_should_panic_tests() {
             }
         }
     }
-    assert!(found.is_empty(), "ignored or should_panic tests: {found:#?}");
+    assert!(
+        found.is_empty(),
+        "ignored or should_panic tests: {found:#?}"
+    );
 }
 
 #[test]
 fn back_end_does_not_import_the_front_end() {
-    let back_end = ["src/tape", "src/integrate", "src/transcribe", "src/sqp", "src/builtins"];
+    let back_end = [
+        "src/tape",
+        "src/integrate",
+        "src/transcribe",
+        "src/sqp",
+        "src/builtins",
+    ];
     let front = ["crate::syntax", "crate::check"];
     let mut found = Vec::new();
     for path in project_files(&back_end) {
@@ -73,5 +87,8 @@ fn back_end_does_not_import_the_front_end() {
     if front.iter().any(|f| text.contains(f)) {
         found.push("src/nlp.rs".into());
     }
-    assert!(found.is_empty(), "back-end modules reaching into the front end: {found:#?}");
+    assert!(
+        found.is_empty(),
+        "back-end modules reaching into the front end: {found:#?}"
+    );
 }

@@ -1,7 +1,7 @@
 //! Rendering of diagnostics with codespan-reporting: the only place that turns a `Diagnostic`
 //! into text. Plain text for pipes and snapshots, colour for terminals (chosen by the caller).
 
-use super::{Diagnostic, SourceMap, Severity};
+use super::{Diagnostic, Severity, SourceMap};
 use codespan_reporting::diagnostic::{self as cs, LabelStyle};
 use codespan_reporting::files::SimpleFiles;
 use codespan_reporting::term::{self, termcolor::WriteColor, Config};
@@ -17,7 +17,11 @@ fn to_codespan(diag: &Diagnostic, n_files: usize) -> cs::Diagnostic<usize> {
         .iter()
         .filter(|l| !l.span.is_dummy() && (l.span.file.0 as usize) < n_files)
         .map(|l| {
-            let style = if l.primary { LabelStyle::Primary } else { LabelStyle::Secondary };
+            let style = if l.primary {
+                LabelStyle::Primary
+            } else {
+                LabelStyle::Secondary
+            };
             cs::Label::new(style, l.span.file.0 as usize, l.span.range()).with_message(&l.message)
         })
         .collect();
