@@ -1,1 +1,26 @@
-//! (module sqp: to be written; see docs/architecture.md)
+//! The SQP solver: minimise f(x) s.t. g_l <= g(x) <= g_u, x_l <= x <= x_u for an
+//! `nlp::Nlp`, with QP subproblems solved by Clarabel.
+//!
+//! Files: `settings` (the settings struct and string keys), `status` (named outcomes),
+//! `result` (the result and the multiplier sign convention), `scaling` (scale factors and
+//! the scaled view of the NLP), `qp` (Clarabel QPs: layout, data, status), `hessian` (block
+//! quasi-Newton and exact Hessians, convexification), `merit` (l1 merit, penalty, step
+//! lengths), `termination` (KKT measures), `log` (iteration table), `solver` (the main
+//! loop). The algorithm is described in docs/solver.md. The solver knows nothing of the
+//! language or of how the NLP was built.
+
+pub mod hessian;
+pub mod log;
+pub mod merit;
+pub mod qp;
+pub mod result;
+pub mod scaling;
+pub mod settings;
+pub mod solver;
+pub mod status;
+pub mod termination;
+
+pub use result::{HessianStats, SqpResult};
+pub use settings::{HessianKind, SettingValue, SettingsError, SqpSettings};
+pub use solver::{solve, solve_from, StartPoint};
+pub use status::SqpStatus;

@@ -1,0 +1,535 @@
+//! QP subproblems in Clarabel: the structure (cones, row layout, sparse patterns) built
+//! once per solve, the data filled in per iteration, and Clarabel's answer mapped back to a
+//! step and multipliers.
+//!
+//! The QP in the step d (scaled variables):
+//!   minimise 1/2 d' B d + grad' d (+ weight * sum of elastic slacks)
+//!   s.t. g_l - c <= J d (+ s_lo - s_up) <= g_u - c,   x_l - x <= d <= x_u - x,
+//! with c = g(x) (or the second-order-correction constant). Clarabel's form is
+//! A z + s = b, s in K: equality rows and fixed variables go to the ZeroCone; every finite
+//! one-sided bound is one NonnegativeCone row (a two-sided row is two rows, one per finite
+//! side); infinite bounds have no row. Clarabel does not warm-start and its data updates keep
+//! the set-up scaling, so a fresh solver is set up for every QP (the symbolic work is cheap
+//! next to the numeric factorisations). This module knows nothing of line searches.
+
+// Loops index several parallel arrays (rows, bounds, scale factors) at once.
+#![allow(clippy::needless_range_loop)]
+// `vec![0..n]` is one Hessian block covering all variables, as intended.
+#![allow(clippy::single_range_in_vec_init)]
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use std::ops::Range;
+
+/// Where an entry of A takes its value from.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    /// Jacobian value number k, negated or not.
+    Jacobian {
+        k: usize,
+        negate: bool,
+    },
+    Constant(f64),
+}
+
+/// The row and column structure of one kind of QP (normal or elastic).
+pub struct QpLayout {
+    pub n_vars: usize,
+    pub n_cons: usize,
+    /// Elastic slack columns (after the n_vars step columns).
+    pub n_slacks: usize,
+    pub n_rows: usize,
+    pub n_zero_rows: usize,
+    eq_row: Vec<Option<usize>>,
+    up_row: Vec<Option<usize>>,
+    lo_row: Vec<Option<usize>>,
+    fix_row: Vec<Option<usize>>,
+    ub_row: Vec<Option<usize>>,
+    lb_row: Vec<Option<usize>>,
+    a_col_ptr: Vec<usize>,
+    a_row_idx: Vec<usize>,
+    a_source: Vec<Source>,
+    p_col_ptr: Vec<usize>,
+    p_row_idx: Vec<usize>,
+}
+
+/// Bounds of the scaled problem, as the layout needs them.
+pub struct QpBounds<'a> {
+    pub x_lower: &'a [f64],
+    pub x_upper: &'a [f64],
+    pub g_lower: &'a [f64],
+    pub g_upper: &'a [f64],
+}
+
+/// What the QP data are built from at one iteration.
+pub struct QpData<'a> {
+    pub x: &'a [f64],
+    /// The constraint constant c (g(x), or the second-order-correction constant).
+    pub constraint_constant: &'a [f64],
+    pub jac_values: &'a [f64],
+    /// Linear term on the step variables.
+    pub gradient: &'a [f64],
+    /// Upper triangle of B in the order of the layout's P pattern.
+    pub hessian_upper: &'a [f64],
+    /// Weight of every elastic slack (ignored by the normal layout).
+    pub slack_weight: f64,
+}
+
+/// Clarabel's answer, in SQP terms.
+pub struct QpSolution {
+    pub status: SolverStatus,
+    pub step: Vec<f64>,
+    /// Constraint multipliers lambda (sign convention of `result.rs`).
+    pub lambda: Vec<f64>,
+    /// Bound multipliers nu.
+    pub nu: Vec<f64>,
+    /// Sum of the elastic slacks (0 for the normal QP).
+    pub slack_sum: f64,
+    pub iterations: u32,
+    pub primal_residual: f64,
+    pub dual_residual: f64,
+}
+
+/// The Clarabel settings used for every QP (documented in docs/solver.md).
+pub struct QpOptions {
+    pub max_iterations: u32,
+    pub tolerance: f64,
+    pub time_limit: f64,
+}
+
+impl QpLayout {
+    /// Builds the structure once. `blocks` partition the step variables (P is dense within
+    /// a block, empty across blocks); `elastic` adds the slack columns.
+    pub fn new(
+        pattern: &crate::nlp::CscPattern,
+        bounds: &QpBounds<'_>,
+        blocks: &[Range<usize>],
+        elastic: bool,
+    ) -> QpLayout {
+        let n = pattern.n_cols;
+        let m = pattern.n_rows;
+        let mut n_rows = 0usize;
+        fn next_row(counter: &mut usize) -> usize {
+            *counter += 1;
+            *counter - 1
+        }
+        let mut eq_row = vec![None; m];
+        let mut up_row = vec![None; m];
+        let mut lo_row = vec![None; m];
+        let mut fix_row = vec![None; n];
+        let mut ub_row = vec![None; n];
+        let mut lb_row = vec![None; n];
+        // Zero cone first: equality rows, then fixed variables.
+        for i in 0..m {
+            if bounds.g_lower[i] == bounds.g_upper[i] {
+                eq_row[i] = Some(next_row(&mut n_rows));
+            }
+        }
+        for j in 0..n {
+            if bounds.x_lower[j] == bounds.x_upper[j] {
+                fix_row[j] = Some(next_row(&mut n_rows));
+            }
+        }
+        let n_zero_rows = n_rows;
+        for i in 0..m {
+            if eq_row[i].is_none() {
+                if bounds.g_upper[i].is_finite() {
+                    up_row[i] = Some(next_row(&mut n_rows));
+                }
+                if bounds.g_lower[i].is_finite() {
+                    lo_row[i] = Some(next_row(&mut n_rows));
+                }
+            }
+        }
+        for j in 0..n {
+            if fix_row[j].is_none() {
+                if bounds.x_upper[j].is_finite() {
+                    ub_row[j] = Some(next_row(&mut n_rows));
+                }
+                if bounds.x_lower[j].is_finite() {
+                    lb_row[j] = Some(next_row(&mut n_rows));
+                }
+            }
+        }
+        let mut slack_lo = vec![None; m];
+        let mut slack_up = vec![None; m];
+        let mut n_slacks = 0;
+        if elastic {
+            for i in 0..m {
+                if bounds.g_lower[i].is_finite() {
+                    slack_lo[i] = Some(n_slacks);
+                    n_slacks += 1;
+                }
+                if bounds.g_upper[i].is_finite() {
+                    slack_up[i] = Some(n_slacks);
+                    n_slacks += 1;
+                }
+            }
+        }
+        let slack_row_start = n_rows;
+        n_rows += n_slacks;
+
+        // A, column by column; entries sorted by row within each column.
+        let mut a_col_ptr = Vec::with_capacity(n + n_slacks + 1);
+        let mut a_row_idx = Vec::new();
+        let mut a_source = Vec::new();
+        a_col_ptr.push(0);
+        let mut column: Vec<(usize, Source)> = Vec::new();
+        for j in 0..n {
+            column.clear();
+            for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+                let i = pattern.row_idx[k];
+                if let Some(r) = eq_row[i] {
+                    column.push((r, Source::Jacobian { k, negate: false }));
+                }
+                if let Some(r) = up_row[i] {
+                    column.push((r, Source::Jacobian { k, negate: false }));
+                }
+                if let Some(r) = lo_row[i] {
+                    column.push((r, Source::Jacobian { k, negate: true }));
+                }
+            }
+            if let Some(r) = fix_row[j] {
+                column.push((r, Source::Constant(1.0)));
+            }
+            if let Some(r) = ub_row[j] {
+                column.push((r, Source::Constant(1.0)));
+            }
+            if let Some(r) = lb_row[j] {
+                column.push((r, Source::Constant(-1.0)));
+            }
+            column.sort_by_key(|e| e.0);
+            for &(r, s) in &column {
+                a_row_idx.push(r);
+                a_source.push(s);
+            }
+            a_col_ptr.push(a_row_idx.len());
+        }
+        // Slack columns: J d + s_lo - s_up within the bounds, and s >= 0.
+        let mut slack_columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n_slacks];
+        for i in 0..m {
+            if let Some(s) = slack_lo[i] {
+                if let Some(r) = eq_row[i] {
+                    slack_columns[s].push((r, 1.0));
+                }
+                if let Some(r) = up_row[i] {
+                    slack_columns[s].push((r, 1.0));
+                }
+                if let Some(r) = lo_row[i] {
+                    slack_columns[s].push((r, -1.0));
+                }
+            }
+            if let Some(s) = slack_up[i] {
+                if let Some(r) = eq_row[i] {
+                    slack_columns[s].push((r, -1.0));
+                }
+                if let Some(r) = up_row[i] {
+                    slack_columns[s].push((r, -1.0));
+                }
+                if let Some(r) = lo_row[i] {
+                    slack_columns[s].push((r, 1.0));
+                }
+            }
+        }
+        for (s, col) in slack_columns.iter_mut().enumerate() {
+            col.push((slack_row_start + s, -1.0));
+            col.sort_by_key(|e| e.0);
+            for &(r, v) in col.iter() {
+                a_row_idx.push(r);
+                a_source.push(Source::Constant(v));
+            }
+            a_col_ptr.push(a_row_idx.len());
+        }
+
+        // P: upper triangle, dense within each block, nothing for the slacks.
+        let mut p_col_ptr = vec![0usize; n + n_slacks + 1];
+        let mut p_row_idx = Vec::new();
+        for block in blocks {
+            for j in block.clone() {
+                for i in block.start..=j {
+                    p_row_idx.push(i);
+                }
+                p_col_ptr[j + 1] = p_row_idx.len();
+            }
+        }
+        // Columns outside any block (none when blocks partition 0..n) stay empty.
+        for j in 0..n + n_slacks {
+            if p_col_ptr[j + 1] < p_col_ptr[j] {
+                p_col_ptr[j + 1] = p_col_ptr[j];
+            }
+        }
+        QpLayout {
+            n_vars: n,
+            n_cons: m,
+            n_slacks,
+            n_rows,
+            n_zero_rows,
+            eq_row,
+            up_row,
+            lo_row,
+            fix_row,
+            ub_row,
+            lb_row,
+            a_col_ptr,
+            a_row_idx,
+            a_source,
+            p_col_ptr,
+            p_row_idx,
+        }
+    }
+
+    /// Entries of each step column in the upper triangle of P (the diagonal is the last).
+    pub fn p_column_counts(&self) -> Vec<usize> {
+        (0..self.n_vars)
+            .map(|j| self.p_col_ptr[j + 1] - self.p_col_ptr[j])
+            .collect()
+    }
+
+    /// Number of values in the upper triangle of P.
+    pub fn p_nnz(&self) -> usize {
+        self.p_row_idx.len()
+    }
+
+    /// Right-hand side of every row.
+    fn rhs(&self, data: &QpData<'_>, bounds: &QpBounds<'_>) -> Vec<f64> {
+        let mut b = vec![0.0; self.n_rows];
+        let c = data.constraint_constant;
+        for i in 0..self.n_cons {
+            if let Some(r) = self.eq_row[i] {
+                b[r] = bounds.g_upper[i] - c[i];
+            }
+            if let Some(r) = self.up_row[i] {
+                b[r] = bounds.g_upper[i] - c[i];
+            }
+            if let Some(r) = self.lo_row[i] {
+                b[r] = c[i] - bounds.g_lower[i];
+            }
+        }
+        for j in 0..self.n_vars {
+            if let Some(r) = self.fix_row[j] {
+                b[r] = bounds.x_upper[j] - data.x[j];
+            }
+            if let Some(r) = self.ub_row[j] {
+                b[r] = bounds.x_upper[j] - data.x[j];
+            }
+            if let Some(r) = self.lb_row[j] {
+                b[r] = data.x[j] - bounds.x_lower[j];
+            }
+        }
+        b
+    }
+
+    /// Sets up and solves one QP. Never panics: Clarabel's set-up errors come back as
+    /// `NumericalError` with an empty step.
+    pub fn solve(
+        &self,
+        data: &QpData<'_>,
+        bounds: &QpBounds<'_>,
+        options: &QpOptions,
+    ) -> QpSolution {
+        let n_cols = self.n_vars + self.n_slacks;
+        let a_values: Vec<f64> = self
+            .a_source
+            .iter()
+            .map(|s| match *s {
+                Source::Jacobian { k, negate } => {
+                    if negate {
+                        -data.jac_values[k]
+                    } else {
+                        data.jac_values[k]
+                    }
+                }
+                Source::Constant(v) => v,
+            })
+            .collect();
+        let mut b = self.rhs(data, bounds);
+        let mut a_col_ptr = self.a_col_ptr.clone();
+        let mut a_row_idx = self.a_row_idx.clone();
+        let mut a_values = a_values;
+        let mut n_rows = self.n_rows;
+        let mut cones = Vec::with_capacity(2);
+        if self.n_zero_rows > 0 {
+            cones.push(SupportedConeT::ZeroConeT(self.n_zero_rows));
+        }
+        if self.n_rows > self.n_zero_rows {
+            cones.push(SupportedConeT::NonnegativeConeT(
+                self.n_rows - self.n_zero_rows,
+            ));
+        }
+        if n_rows == 0 {
+            // Clarabel wants at least one cone: an empty row 0 <= 1 changes nothing.
+            n_rows = 1;
+            b.push(1.0);
+            cones.push(SupportedConeT::NonnegativeConeT(1));
+            a_col_ptr = vec![0; n_cols + 1];
+            a_row_idx.clear();
+            a_values.clear();
+        }
+        let a = CscMatrix::new(n_rows, n_cols, a_col_ptr, a_row_idx, a_values);
+        let p = CscMatrix::new(
+            n_cols,
+            n_cols,
+            self.p_col_ptr.clone(),
+            self.p_row_idx.clone(),
+            data.hessian_upper.to_vec(),
+        );
+        let mut q = Vec::with_capacity(n_cols);
+        q.extend_from_slice(data.gradient);
+        q.resize(n_cols, data.slack_weight);
+
+        let failed = |status: SolverStatus| QpSolution {
+            status,
+            step: Vec::new(),
+            lambda: Vec::new(),
+            nu: Vec::new(),
+            slack_sum: 0.0,
+            iterations: 0,
+            primal_residual: f64::INFINITY,
+            dual_residual: f64::INFINITY,
+        };
+        if q.iter()
+            .chain(&b)
+            .chain(&p.nzval)
+            .chain(&a.nzval)
+            .any(|v| !v.is_finite())
+        {
+            return failed(SolverStatus::NumericalError);
+        }
+        let settings = DefaultSettings::<f64> {
+            max_iter: options.max_iterations,
+            time_limit: options.time_limit.max(1e-3),
+            verbose: false,
+            tol_gap_abs: options.tolerance,
+            tol_gap_rel: options.tolerance,
+            tol_feas: options.tolerance,
+            tol_ktratio: 1e-8,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            direct_solve_method: "qdldl".to_string(),
+            max_threads: 1,
+            ..DefaultSettings::default()
+        };
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(_) => return failed(SolverStatus::NumericalError),
+        };
+        solver.solve();
+        let sol = &solver.solution;
+        let status = sol.status;
+        if sol.x.len() != n_cols || sol.x.iter().any(|v| !v.is_finite()) {
+            return QpSolution {
+                iterations: sol.iterations,
+                ..failed(status)
+            };
+        }
+        let z = &sol.z;
+        let zr = |r: Option<usize>| r.map_or(0.0, |r| z[r]);
+        let lambda = (0..self.n_cons)
+            .map(|i| zr(self.eq_row[i]) + zr(self.up_row[i]) - zr(self.lo_row[i]))
+            .collect();
+        let nu = (0..self.n_vars)
+            .map(|j| zr(self.fix_row[j]) + zr(self.ub_row[j]) - zr(self.lb_row[j]))
+            .collect();
+        let slack_sum = sol.x[self.n_vars..].iter().map(|s| s.max(0.0)).sum();
+        QpSolution {
+            status,
+            step: sol.x[..self.n_vars].to_vec(),
+            lambda,
+            nu,
+            slack_sum,
+            iterations: sol.iterations,
+            primal_residual: sol.r_prim,
+            dual_residual: sol.r_dual,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nlp::CscPattern;
+
+    fn options() -> QpOptions {
+        QpOptions {
+            max_iterations: 200,
+            tolerance: 1e-10,
+            time_limit: f64::INFINITY,
+        }
+    }
+
+    #[test]
+    fn small_qp_matches_its_closed_form_kkt_point() {
+        // min 1/2 (d0^2 + d1^2) - 2 d0 - d1 s.t. d0 + d1 = 1 (row 0), d0 - d1 <= 0.2
+        // (row 1), d1 <= 0.5 (bound). On the equality alone the minimiser is (1, 0), which
+        // violates row 1; with row 1 active d = (0.6, 0.4), lambda = (1, 0.4), nu = 0.
+        let pattern = CscPattern::from_triplets(2, 2, &[(0, 0), (0, 1), (1, 0), (1, 1)]);
+        let jac = [1.0, 1.0, 1.0, -1.0];
+        let x = [0.0, 0.0];
+        let g = [0.0, 0.0];
+        let grad = [-2.0, -1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY, f64::NEG_INFINITY],
+            x_upper: &[f64::INFINITY, 0.5],
+            g_lower: &[1.0, f64::NEG_INFINITY],
+            g_upper: &[1.0, 0.2],
+        };
+        let layout = QpLayout::new(&pattern, &bounds, &[0..2], false);
+        assert_eq!(layout.n_zero_rows, 1);
+        assert_eq!(layout.n_rows, 3);
+        let data = QpData {
+            x: &x,
+            constraint_constant: &g,
+            jac_values: &jac,
+            gradient: &grad,
+            hessian_upper: &[1.0, 0.0, 1.0],
+            slack_weight: 0.0,
+        };
+        let sol = layout.solve(&data, &bounds, &options());
+        assert_eq!(sol.status, SolverStatus::Solved);
+        assert!((sol.step[0] - 0.6).abs() < 1e-8);
+        assert!((sol.step[1] - 0.4).abs() < 1e-8);
+        // Stationarity: B d + grad + J' lambda + nu = 0.
+        for j in 0..2 {
+            let mut r = sol.step[j] + grad[j] + sol.nu[j];
+            r += jac[2 * j] * sol.lambda[0] + jac[2 * j + 1] * sol.lambda[1];
+            assert!(r.abs() < 1e-8, "stationarity {j}: {r}");
+        }
+        assert!((sol.lambda[0] - 1.0).abs() < 1e-7);
+        assert!((sol.lambda[1] - 0.4).abs() < 1e-7);
+        assert!(sol.nu[1].abs() < 1e-7);
+    }
+
+    #[test]
+    fn inconsistent_rows_are_infeasible_and_the_elastic_qp_finds_the_least_violation() {
+        // d0 >= 1 and d0 <= -1 (both rows on the same function).
+        let pattern = CscPattern::from_triplets(2, 1, &[(0, 0), (1, 0)]);
+        let jac = [1.0, 1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY],
+            x_upper: &[f64::INFINITY],
+            g_lower: &[1.0, f64::NEG_INFINITY],
+            g_upper: &[f64::INFINITY, -1.0],
+        };
+        let data = QpData {
+            x: &[0.0],
+            constraint_constant: &[0.0, 0.0],
+            jac_values: &jac,
+            gradient: &[0.0],
+            hessian_upper: &[1.0],
+            slack_weight: 10.0,
+        };
+        let normal = QpLayout::new(&pattern, &bounds, &[0..1], false);
+        let sol = normal.solve(&data, &bounds, &options());
+        assert!(matches!(
+            sol.status,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        ));
+        let elastic = QpLayout::new(&pattern, &bounds, &[0..1], true);
+        assert_eq!(elastic.n_slacks, 2);
+        let sol = elastic.solve(&data, &bounds, &options());
+        assert_eq!(sol.status, SolverStatus::Solved);
+        // The violation 2 cannot be reduced; the step splits it: d0 = 0.
+        assert!((sol.slack_sum - 2.0).abs() < 1e-7);
+        assert!(sol.step[0].abs() < 1e-7);
+    }
+}

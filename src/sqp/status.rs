@@ -1,0 +1,59 @@
+//! Named outcomes of an SQP solve. Each variant is a decision the main loop took; the report
+//! and the command line turn them into messages and exit codes.
+
+use crate::nlp::EvalError;
+use clarabel::solver::SolverStatus;
+use std::fmt;
+
+/// How an SQP solve ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SqpStatus {
+    /// The KKT conditions hold at the scaled tolerances (stationarity, feasibility,
+    /// complementarity).
+    Converged,
+    /// The KKT conditions hold at the acceptable level (tolerances times
+    /// `acceptable_factor`), either for `acceptable_iterations` iterations in a row or at the
+    /// point where the solver could make no further progress.
+    Acceptable,
+    /// The linearised constraints are inconsistent and no step reduces the constraint
+    /// violation: the point is a stationary point of the l1 infeasibility.
+    LocallyInfeasible,
+    /// `max_iterations` SQP iterations were taken without convergence.
+    IterationLimit,
+    /// The wall-time limit `time_limit` was reached.
+    TimeLimit,
+    /// No step length down to `min_step_length` decreased the merit function, even after a
+    /// Hessian reset.
+    LineSearchFailure,
+    /// Clarabel failed on a QP subproblem even after a Hessian reset (its status is kept).
+    QpFailure(SolverStatus),
+    /// The objective, constraints or derivatives could not be evaluated at an accepted point
+    /// (or at the starting point).
+    EvaluationError(EvalError),
+    /// The problem data are inconsistent (dimensions, bounds with lower above upper, NaN
+    /// bounds, invalid settings, a missing exact Hessian); nothing was solved.
+    InvalidProblem(String),
+}
+
+impl SqpStatus {
+    /// True for `Converged` and `Acceptable`: the point is a (local) solution.
+    pub fn is_success(&self) -> bool {
+        matches!(self, SqpStatus::Converged | SqpStatus::Acceptable)
+    }
+}
+
+impl fmt::Display for SqpStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SqpStatus::Converged => f.write_str("converged"),
+            SqpStatus::Acceptable => f.write_str("converged to an acceptable level"),
+            SqpStatus::LocallyInfeasible => f.write_str("locally infeasible"),
+            SqpStatus::IterationLimit => f.write_str("iteration limit reached"),
+            SqpStatus::TimeLimit => f.write_str("time limit reached"),
+            SqpStatus::LineSearchFailure => f.write_str("line search failure"),
+            SqpStatus::QpFailure(s) => write!(f, "QP failure (Clarabel status {s:?})"),
+            SqpStatus::EvaluationError(e) => write!(f, "evaluation error: {e}"),
+            SqpStatus::InvalidProblem(m) => write!(f, "invalid problem: {m}"),
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! The KKT measures on the scaled problem and the termination tests built on them.
+//!
+//! Stationarity is || grad f + J' lambda + nu ||_inf / s_d with
+//! s_d = max(s_max, (||lambda||_1 + ||nu||_1) / (m + n)) / s_max, s_max = 100 (as in
+//! IPOPT), so that large multipliers of a degenerate problem do not make the test
+//! unreachable. Primal feasibility is the largest violation of a constraint or bound;
+//! complementarity the largest |multiplier| x distance to its bound (a multiplier on a side
+//! without a finite bound counts with distance 1). This module knows nothing of QPs.
+
+// Loops index several parallel arrays (rows, bounds, scale factors) at once.
+#![allow(clippy::needless_range_loop)]
+
+use crate::nlp::CscPattern;
+
+/// Scaled KKT measures at one point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KktMeasures {
+    pub primal: f64,
+    pub stationarity: f64,
+    pub complementarity: f64,
+}
+
+/// Which level a point reaches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KktLevel {
+    Converged,
+    Acceptable,
+    No,
+}
+
+/// Largest violation and l1 violation of `lower <= v <= upper`.
+pub fn violation(v: &[f64], lower: &[f64], upper: &[f64]) -> (f64, f64) {
+    let mut max = 0.0f64;
+    let mut sum = 0.0;
+    for i in 0..v.len() {
+        let e = (lower[i] - v[i]).max(v[i] - upper[i]).max(0.0);
+        max = max.max(e);
+        sum += e;
+    }
+    (max, sum)
+}
+
+/// grad + J' lambda + nu (the Lagrangian gradient, with bound multipliers when given).
+pub fn lagrangian_gradient(
+    grad: &[f64],
+    pattern: &CscPattern,
+    jac_values: &[f64],
+    lambda: &[f64],
+    nu: Option<&[f64]>,
+    out: &mut [f64],
+) {
+    for j in 0..pattern.n_cols {
+        let mut r = grad[j];
+        for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
+            r += jac_values[k] * lambda[pattern.row_idx[k]];
+        }
+        if let Some(nu) = nu {
+            r += nu[j];
+        }
+        out[j] = r;
+    }
+}
+
+fn complementarity(value: f64, lower: f64, upper: f64, multiplier: f64) -> f64 {
+    if lower == upper {
+        return 0.0;
+    }
+    let distance = |bound: f64, gap: f64| if bound.is_finite() { gap.abs() } else { 1.0 };
+    if multiplier > 0.0 {
+        multiplier * distance(upper, upper - value)
+    } else if multiplier < 0.0 {
+        -multiplier * distance(lower, value - lower)
+    } else {
+        0.0
+    }
+}
+
+/// The point data the measures need (all scaled).
+pub struct KktPoint<'a> {
+    pub x: &'a [f64],
+    pub g: &'a [f64],
+    pub grad: &'a [f64],
+    pub jac_values: &'a [f64],
+    pub lambda: &'a [f64],
+    pub nu: &'a [f64],
+}
+
+pub struct KktBounds<'a> {
+    pub pattern: &'a CscPattern,
+    pub x_lower: &'a [f64],
+    pub x_upper: &'a [f64],
+    pub g_lower: &'a [f64],
+    pub g_upper: &'a [f64],
+}
+
+pub fn kkt_measures(point: &KktPoint<'_>, bounds: &KktBounds<'_>, work: &mut [f64]) -> KktMeasures {
+    let n = point.x.len();
+    let m = point.g.len();
+    let (g_viol, _) = violation(point.g, bounds.g_lower, bounds.g_upper);
+    let (x_viol, _) = violation(point.x, bounds.x_lower, bounds.x_upper);
+    lagrangian_gradient(
+        point.grad,
+        bounds.pattern,
+        point.jac_values,
+        point.lambda,
+        Some(point.nu),
+        work,
+    );
+    let residual = work.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let s_max: f64 = 100.0;
+    let multiplier_mean = (point.lambda.iter().map(|v| v.abs()).sum::<f64>()
+        + point.nu.iter().map(|v| v.abs()).sum::<f64>())
+        / ((m + n).max(1) as f64);
+    let s_d = s_max.max(multiplier_mean) / s_max;
+    let mut comp = 0.0f64;
+    for i in 0..m {
+        comp = comp.max(complementarity(
+            point.g[i],
+            bounds.g_lower[i],
+            bounds.g_upper[i],
+            point.lambda[i],
+        ));
+    }
+    for j in 0..n {
+        comp = comp.max(complementarity(
+            point.x[j],
+            bounds.x_lower[j],
+            bounds.x_upper[j],
+            point.nu[j],
+        ));
+    }
+    KktMeasures {
+        primal: g_viol.max(x_viol),
+        stationarity: residual / s_d,
+        complementarity: comp,
+    }
+}
+
+/// Tolerances of the convergence test; the acceptable level multiplies them by `factor`
+/// (the feasibility tolerance by its square root).
+pub struct KktTolerances {
+    pub stationarity: f64,
+    pub feasibility: f64,
+    pub complementarity: f64,
+    pub acceptable_factor: f64,
+}
+
+impl KktTolerances {
+    pub fn level(&self, m: &KktMeasures) -> KktLevel {
+        if m.primal <= self.feasibility
+            && m.stationarity <= self.stationarity
+            && m.complementarity <= self.complementarity
+        {
+            KktLevel::Converged
+        } else if m.primal <= self.feasibility * self.acceptable_factor.sqrt()
+            && m.stationarity <= self.stationarity * self.acceptable_factor
+            && m.complementarity <= self.complementarity * self.acceptable_factor
+        {
+            KktLevel::Acceptable
+        } else {
+            KktLevel::No
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn measures_of_a_known_kkt_point() {
+        // min x0 + x1 s.t. x0^2 + x1^2 <= 2 at x = (-1, -1): grad = (1, 1), J = (-2, -2),
+        // lambda = 0.5 (upper bound active), nu = 0.
+        let pattern = CscPattern::from_triplets(1, 2, &[(0, 0), (0, 1)]);
+        let point = KktPoint {
+            x: &[-1.0, -1.0],
+            g: &[2.0],
+            grad: &[1.0, 1.0],
+            jac_values: &[-2.0, -2.0],
+            lambda: &[0.5],
+            nu: &[0.0, 0.0],
+        };
+        let bounds = KktBounds {
+            pattern: &pattern,
+            x_lower: &[f64::NEG_INFINITY; 2],
+            x_upper: &[f64::INFINITY; 2],
+            g_lower: &[f64::NEG_INFINITY],
+            g_upper: &[2.0],
+        };
+        let mut work = vec![0.0; 2];
+        let m = kkt_measures(&point, &bounds, &mut work);
+        assert_eq!(
+            m,
+            KktMeasures {
+                primal: 0.0,
+                stationarity: 0.0,
+                complementarity: 0.0
+            }
+        );
+        // A wrong-signed multiplier shows up in complementarity (no lower bound: distance 1).
+        let wrong = KktPoint {
+            lambda: &[-0.5],
+            ..point
+        };
+        let m = kkt_measures(&wrong, &bounds, &mut work);
+        assert_eq!(m.complementarity, 0.5);
+        assert_eq!(m.stationarity, 2.0);
+    }
+}
