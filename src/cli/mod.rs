@@ -1,8 +1,183 @@
 //! Command-line interface: argument parsing (clap derive), reading files, rendering
-//! diagnostics, exit codes. The only module that touches the terminal.
+//! diagnostics (colour on a terminal, plain when piped), exit codes. The only module that
+//! touches the terminal.
+
+use crate::check::{self, CheckOptions, StdlibSource};
+use crate::diag::{self, SourceMap};
+use crate::ir::Program;
+use clap::{Parser, Subcommand};
+use codespan_reporting::term::termcolor::{ColorChoice, StandardStream};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Exit code: success.
+pub const EXIT_OK: i32 = 0;
+/// Exit code: the input has errors.
+pub const EXIT_ERRORS: i32 = 1;
+/// Exit code: the command line is wrong.
+pub const EXIT_USAGE: i32 = 2;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "ocp",
+    version,
+    about = "Compiler and solver for multiphase optimal control problems"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Check missions and libraries: print diagnostics, exit 1 if any file has errors.
+    Check {
+        /// The `.ocp` files to check.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Also print an intermediate form: `tape` prints each model's right-hand-side tape.
+        #[arg(long, value_parser = ["tape"])]
+        emit: Option<String>,
+    },
+    /// Print the long explanation of an error code, e.g. `ocp explain E0301`.
+    Explain {
+        /// An error code such as E0301.
+        code: String,
+    },
+}
+
+/// The stdlib to use: `OCP_STDLIB=/path` overrides the embedded one.
+pub fn options_from_env() -> CheckOptions {
+    match std::env::var_os("OCP_STDLIB") {
+        Some(dir) if !dir.is_empty() => CheckOptions {
+            stdlib: StdlibSource::Dir(PathBuf::from(dir)),
+        },
+        _ => CheckOptions::default(),
+    }
+}
+
+/// `ocp check --emit tape`: each model's right-hand side as a tape on stdout; lowering errors
+/// on stderr. Returns false if a model could not be lowered.
+fn print_model_tapes(program: &Program, sources: &SourceMap) -> bool {
+    use std::io::Write;
+    let mut all_lowered = true;
+    let mut stdout = std::io::stdout().lock();
+    for (id, model) in program.models.iter().enumerate() {
+        match crate::lower::lower_model_rhs(program, id) {
+            Ok((tape, _)) => {
+                // A closed pipe (`| head`) ends the printout quietly; it is not an error.
+                if writeln!(stdout, "model {}:\n{tape}", model.name).is_err() {
+                    return all_lowered;
+                }
+            }
+            Err(d) => {
+                all_lowered = false;
+                eprint!("{}", diag::render_plain(sources, &[d]));
+            }
+        }
+    }
+    all_lowered
+}
+
+/// A one-line summary of a checked program.
+pub fn summary(program: &Program) -> String {
+    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+    let intervals: usize = program
+        .phases
+        .iter()
+        .map(|p| p.nodes.points.len() - 1)
+        .sum();
+    let mut parts = vec![
+        plural(program.models.len(), "model"),
+        plural(program.phases.len(), "phase"),
+    ];
+    if !program.phases.is_empty() {
+        parts.push(plural(intervals, "shooting interval"));
+    }
+    parts.push(plural(program.params.len(), "parameter"));
+    let n_constraints: usize = program.constraints.len()
+        + program
+            .phases
+            .iter()
+            .map(|p| {
+                p.events.iter().map(|e| e.constraints.len()).sum::<usize>()
+                    + p.path.len()
+                    + p.node_bounds.len()
+            })
+            .sum::<usize>();
+    parts.push(plural(n_constraints, "constraint"));
+    if let Some(o) = &program.objective {
+        parts.push(match o.sense {
+            crate::ir::Sense::Minimize => "minimize".into(),
+            crate::ir::Sense::Maximize => "maximize".into(),
+        });
+    }
+    if !program.outputs.is_empty() {
+        parts.push(plural(program.outputs.len(), "output"));
+    }
+    parts.join(", ")
+}
 
 /// Runs the CLI and returns the process exit code.
 pub fn main() -> i32 {
-    eprintln!("ocp: the command line is being built (see issue 2)");
-    2
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                    EXIT_OK
+                }
+                _ => EXIT_USAGE,
+            };
+        }
+    };
+    match cli.command {
+        Command::Explain { code } => match check::explain::explain(&code) {
+            Some(text) => {
+                print!("{text}");
+                EXIT_OK
+            }
+            None => {
+                eprintln!("error: unknown error code `{code}` (codes look like E0301)");
+                EXIT_USAGE
+            }
+        },
+        Command::Check { files, emit } => {
+            let options = options_from_env();
+            let color = if std::io::stderr().is_terminal() {
+                ColorChoice::Auto
+            } else {
+                ColorChoice::Never
+            };
+            let mut stderr = StandardStream::stderr(color);
+            let mut code = EXIT_OK;
+            for file in &files {
+                let mut sources = SourceMap::new();
+                match check::check_file(file, &options, &mut sources) {
+                    Ok(program) => {
+                        println!("{}: ok ({})", file.display(), summary(&program));
+                        if emit.as_deref() == Some("tape") && !print_model_tapes(&program, &sources)
+                        {
+                            code = EXIT_ERRORS;
+                        }
+                    }
+                    Err(diags) => {
+                        code = EXIT_ERRORS;
+                        if diag::render_to(&mut stderr, &sources, &diags).is_err() {
+                            eprint!("{}", diag::render_plain(&sources, &diags));
+                        }
+                        let n = diags.iter().filter(|d| d.is_error()).count();
+                        eprintln!(
+                            "{}: {} error{}",
+                            file.display(),
+                            n,
+                            if n == 1 { "" } else { "s" }
+                        );
+                    }
+                }
+            }
+            code
+        }
+    }
 }

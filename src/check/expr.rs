@@ -1,0 +1,1198 @@
+//! Expressions: name resolution and dimensional analysis of one AST expression into an IR
+//! expression. `Ty::Error` marks an expression already reported, so one mistake gives one
+//! diagnostic; `Ty::Zero` is the unit-less literal `0`, which fits any dimension.
+//!
+//! Recursion follows only real nesting (bounded by the parser's nesting guard): sums,
+//! products and logic chains are n-ary and handled by loops.
+
+use super::builtins::{self, Rule as BuiltinRule};
+use super::{suggest, units, Checker, ModuleId, Symbol};
+use crate::diag::{Diagnostic, Span};
+use crate::ir::{self, Dim, ExprKind, Local};
+use crate::syntax::ast;
+
+/// The type of a checked expression.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Ty {
+    Num(Dim),
+    /// The literal `0` without a unit: compatible with every dimension.
+    Zero,
+    Bool,
+    /// Already reported.
+    Error,
+}
+
+impl Ty {
+    pub fn describe(self) -> String {
+        match self {
+            Ty::Num(d) => d.describe(),
+            Ty::Zero => "zero".to_string(),
+            Ty::Bool => "a condition".to_string(),
+            Ty::Error => "unknown".to_string(),
+        }
+    }
+
+    /// Whether a value of this type may stand where `dim` is expected.
+    pub fn fits(self, dim: Dim) -> bool {
+        match self {
+            Ty::Num(d) => d == dim,
+            Ty::Zero | Ty::Error => true,
+            Ty::Bool => false,
+        }
+    }
+
+    pub fn dim(self) -> Dim {
+        match self {
+            Ty::Num(d) => d,
+            _ => Dim::NONE,
+        }
+    }
+}
+
+/// A local name: function parameter, model state, etc.
+#[derive(Clone, Debug)]
+pub(crate) struct LocalName {
+    pub name: String,
+    pub local: Local,
+    pub dim: Dim,
+}
+
+/// What names mean and what is allowed where an expression sits.
+#[derive(Clone, Debug)]
+pub(crate) struct Ctx {
+    pub module: ModuleId,
+    pub locals: Vec<LocalName>,
+    /// `t` (mission time) is available.
+    pub time: bool,
+    /// Mission parameters may be used.
+    pub params: bool,
+    /// `P.start.x`, `P.end.x`, `P.duration`, `P.integral(e)` may be used.
+    pub phase_refs: bool,
+    /// `inf` may be used (bounds).
+    pub inf: bool,
+    /// Names that exist but may not be used here, with the reason (E0505).
+    pub forbidden: Vec<(String, &'static str)>,
+    /// What is being checked, for messages: "a constant", "a model argument".
+    pub place: &'static str,
+}
+
+impl Ctx {
+    pub fn new(module: ModuleId, place: &'static str) -> Ctx {
+        Ctx {
+            module,
+            locals: Vec::new(),
+            time: false,
+            params: false,
+            phase_refs: false,
+            inf: false,
+            forbidden: Vec::new(),
+            place,
+        }
+    }
+
+    pub fn with_inf(&self) -> Ctx {
+        Ctx {
+            inf: true,
+            ..self.clone()
+        }
+    }
+}
+
+fn ir_expr(kind: ExprKind, ty: Ty, span: Span) -> ir::Expr {
+    ir::Expr {
+        kind,
+        dim: ty.dim(),
+        span,
+    }
+}
+
+pub(crate) fn error_expr(span: Span) -> (ir::Expr, Ty) {
+    (ir_expr(ExprKind::Number(0.0), Ty::Error, span), Ty::Error)
+}
+
+/// A plain number (or `inf`), possibly negated: what a declared unit applies to.
+pub(crate) fn plain_number(e: &ast::Expr) -> Option<f64> {
+    match &e.kind {
+        ast::ExprKind::Number { value, unit: None } => Some(*value),
+        ast::ExprKind::Name(p) if p.parts.len() == 1 && p.parts[0].name == "inf" => {
+            Some(f64::INFINITY)
+        }
+        ast::ExprKind::Unary {
+            op: ast::UnaryOp::Neg,
+            operand,
+        } => plain_number(operand).map(|v| -v),
+        _ => None,
+    }
+}
+
+impl Checker<'_> {
+    /// Checks an expression where a value of a declared unit is expected (`[kg]` on a state:
+    /// its bounds, nominal, guess). A plain number is taken in that unit; anything else must
+    /// have the unit's dimension.
+    pub(crate) fn expr_in_unit(
+        &mut self,
+        e: &ast::Expr,
+        ctx: &Ctx,
+        unit: (f64, Dim),
+        what: &str,
+    ) -> (ir::Expr, Ty) {
+        if let Some(v) = plain_number(e) {
+            if v.is_infinite() && !ctx.inf {
+                return self.expr(e, ctx);
+            }
+            return (
+                ir_expr(ExprKind::Number(v * unit.0), Ty::Num(unit.1), e.span),
+                Ty::Num(unit.1),
+            );
+        }
+        let (ie, ty) = self.expr(e, ctx);
+        self.expect_dim(ty, unit.1, e.span, what);
+        (ie, ty)
+    }
+
+    /// Reports E0307 unless `ty` fits `dim`.
+    pub(crate) fn expect_dim(&mut self, ty: Ty, dim: Dim, span: Span, what: &str) -> bool {
+        if ty == Ty::Bool {
+            self.report(
+                Diagnostic::error("E0308", format!("{what} must be a number, not a condition"))
+                    .with_primary(span, "this is a condition"),
+            );
+            return false;
+        }
+        if ty.fits(dim) {
+            return true;
+        }
+        self.report(
+            Diagnostic::error(
+                "E0307",
+                format!(
+                    "dimension mismatch: {what} is {}, found {}",
+                    dim.describe(),
+                    ty.describe()
+                ),
+            )
+            .with_primary(span, format!("this is {}", ty.describe()))
+            .with_help(format!("express it in a unit of `{dim}`")),
+        );
+        false
+    }
+
+    /// Checks a number-valued expression (not a condition).
+    pub(crate) fn num_expr(&mut self, e: &ast::Expr, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let (ie, ty) = self.expr(e, ctx);
+        if ty == Ty::Bool {
+            self.report(
+                Diagnostic::error("E0308", "expected a number, found a condition")
+                    .with_primary(e.span, "this is a condition")
+                    .with_help("comparisons only appear in `if` conditions and in constraints"),
+            );
+            return error_expr(e.span);
+        }
+        (ie, ty)
+    }
+
+    pub(crate) fn expr(&mut self, e: &ast::Expr, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let span = e.span;
+        match &e.kind {
+            ast::ExprKind::Error => error_expr(span),
+            ast::ExprKind::Number { value, unit } => match unit {
+                None => {
+                    let ty = if *value == 0.0 {
+                        Ty::Zero
+                    } else {
+                        Ty::Num(Dim::NONE)
+                    };
+                    (ir_expr(ExprKind::Number(*value), ty, span), ty)
+                }
+                Some(u) => match units::evaluate(u) {
+                    Ok((factor, dim)) => {
+                        let v = value * factor;
+                        (
+                            ir_expr(ExprKind::Number(v), Ty::Num(dim), span),
+                            Ty::Num(dim),
+                        )
+                    }
+                    Err(ds) => {
+                        self.diags.extend(ds);
+                        error_expr(span)
+                    }
+                },
+            },
+            ast::ExprKind::Name(path) => self.name(path, ctx),
+            ast::ExprKind::Call { callee, args } => self.call(callee, args, span, ctx),
+            ast::ExprKind::Unary { op, operand } => {
+                let (inner, ty) = self.expr(operand, ctx);
+                match op {
+                    ast::UnaryOp::Neg => {
+                        if ty == Ty::Bool {
+                            self.report(
+                                Diagnostic::error(
+                                    "E0308",
+                                    "a condition cannot be negated with `-`",
+                                )
+                                .with_primary(operand.span, "this is a condition")
+                                .with_help("use `!` to negate a condition"),
+                            );
+                            return error_expr(span);
+                        }
+                        (
+                            ir_expr(ExprKind::Unary(ir::UnaryOp::Neg, Box::new(inner)), ty, span),
+                            ty,
+                        )
+                    }
+                    ast::UnaryOp::Not => {
+                        if !matches!(ty, Ty::Bool | Ty::Error) {
+                            self.report(
+                                Diagnostic::error("E0308", "`!` needs a condition").with_primary(
+                                    operand.span,
+                                    format!("this is {}", ty.describe()),
+                                ),
+                            );
+                            return error_expr(span);
+                        }
+                        (
+                            ir_expr(ExprKind::Unary(ir::UnaryOp::Not, Box::new(inner)), ty, span),
+                            ty,
+                        )
+                    }
+                }
+            }
+            ast::ExprKind::Sum(terms) => self.sum(terms, span, ctx),
+            ast::ExprKind::Product(factors) => self.product(factors, span, ctx),
+            ast::ExprKind::Pow { base, exponent } => self.pow(base, exponent, span, ctx),
+            ast::ExprKind::Compare { op, lhs, rhs } => {
+                let (l, lt) = self.num_expr(lhs, ctx);
+                let (r, rt) = self.num_expr(rhs, ctx);
+                if let (Ty::Num(a), Ty::Num(b)) = (lt, rt) {
+                    if a != b {
+                        self.mismatch(
+                            &format!("cannot compare {} with {}", lt.describe(), rt.describe()),
+                            (lhs.span, lt),
+                            (rhs.span, rt),
+                            "both sides of a comparison must have the same dimension",
+                        );
+                        return error_expr(span);
+                    }
+                }
+                if lt == Ty::Error || rt == Ty::Error {
+                    return error_expr(span);
+                }
+                let op = cmp_op(*op);
+                (
+                    ir_expr(
+                        ExprKind::Compare(op, Box::new(l), Box::new(r)),
+                        Ty::Bool,
+                        span,
+                    ),
+                    Ty::Bool,
+                )
+            }
+            ast::ExprKind::Logic { op, operands } => {
+                let mut out = Vec::with_capacity(operands.len());
+                let mut failed = false;
+                for o in operands {
+                    let (ie, ty) = self.expr(o, ctx);
+                    match ty {
+                        Ty::Bool => {}
+                        Ty::Error => failed = true,
+                        _ => {
+                            self.report(
+                                Diagnostic::error("E0308", "`&&` and `||` join conditions")
+                                    .with_primary(o.span, format!("this is {}", ty.describe()))
+                                    .with_help("compare it with something, e.g. `x > 0 [m]`"),
+                            );
+                            failed = true;
+                        }
+                    }
+                    out.push(ie);
+                }
+                if failed {
+                    return error_expr(span);
+                }
+                let op = match op {
+                    ast::LogicOp::And => ir::LogicOp::And,
+                    ast::LogicOp::Or => ir::LogicOp::Or,
+                };
+                (ir_expr(ExprKind::Logic(op, out), Ty::Bool, span), Ty::Bool)
+            }
+            ast::ExprKind::If {
+                cond,
+                then_branch,
+                else_branch,
+            } => {
+                let (c, ct) = self.expr(cond, ctx);
+                if !matches!(ct, Ty::Bool | Ty::Error) {
+                    self.report(
+                        Diagnostic::error("E0308", "the condition of `if` must be a comparison")
+                            .with_primary(cond.span, format!("this is {}", ct.describe()))
+                            .with_help("write a comparison such as `h > 10 [km]`"),
+                    );
+                }
+                let (a, at) = self.num_expr(then_branch, ctx);
+                let (b, bt) = self.num_expr(else_branch, ctx);
+                let ty = match (at, bt) {
+                    (Ty::Num(x), Ty::Num(y)) if x != y => {
+                        self.mismatch(
+                            "the branches of `if` have different dimensions",
+                            (then_branch.span, at),
+                            (else_branch.span, bt),
+                            "both branches of `if` must have the same dimension",
+                        );
+                        return error_expr(span);
+                    }
+                    (Ty::Error, _) | (_, Ty::Error) => return error_expr(span),
+                    (Ty::Zero, other) | (other, Ty::Zero) => other,
+                    (x, _) => x,
+                };
+                if ct != Ty::Bool {
+                    return error_expr(span);
+                }
+                (
+                    ir_expr(
+                        ExprKind::If(Box::new(c), Box::new(a), Box::new(b)),
+                        ty,
+                        span,
+                    ),
+                    ty,
+                )
+            }
+        }
+    }
+
+    /// Reports E0301 with a label on each side.
+    pub(crate) fn mismatch(
+        &mut self,
+        message: &str,
+        first: (Span, Ty),
+        second: (Span, Ty),
+        help: &str,
+    ) {
+        self.report(
+            Diagnostic::error("E0301", format!("dimension mismatch: {message}"))
+                .with_primary(second.0, format!("this is {}", second.1.describe()))
+                .with_secondary(first.0, format!("this is {}", first.1.describe()))
+                .with_help(help.to_string()),
+        );
+    }
+
+    fn sum(&mut self, terms: &[ast::SumTerm], span: Span, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let mut out = Vec::with_capacity(terms.len());
+        let mut reference: Option<(Dim, Span)> = None;
+        let mut failed = false;
+        for term in terms {
+            let (ie, ty) = self.num_expr(&term.expr, ctx);
+            match ty {
+                Ty::Num(d) => match reference {
+                    Some((rd, rs)) if rd != d => {
+                        self.mismatch(
+                            &format!(
+                                "cannot add {} and {}",
+                                Ty::Num(rd).describe(),
+                                ty.describe()
+                            ),
+                            (rs, Ty::Num(rd)),
+                            (term.expr.span, ty),
+                            "the terms of `+` and `-` must have the same dimension",
+                        );
+                        failed = true;
+                    }
+                    Some(_) => {}
+                    None => reference = Some((d, term.expr.span)),
+                },
+                Ty::Error => failed = true,
+                _ => {}
+            }
+            out.push((term.negate, ie));
+        }
+        if failed {
+            return error_expr(span);
+        }
+        let ty = reference.map_or(Ty::Zero, |(d, _)| Ty::Num(d));
+        (ir_expr(ExprKind::Sum(out), ty, span), ty)
+    }
+
+    fn product(&mut self, factors: &[ast::ProductFactor], span: Span, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let mut out = Vec::with_capacity(factors.len());
+        let mut dim = Dim::NONE;
+        let mut zero = false;
+        let mut failed = false;
+        for f in factors {
+            let (ie, ty) = self.num_expr(&f.expr, ctx);
+            match ty {
+                Ty::Num(d) => dim = if f.divide { dim.per(d) } else { dim.times(d) },
+                Ty::Zero => zero |= !f.divide,
+                Ty::Error => failed = true,
+                Ty::Bool => failed = true,
+            }
+            out.push((f.divide, ie));
+        }
+        if failed {
+            return error_expr(span);
+        }
+        let ty = if zero { Ty::Zero } else { Ty::Num(dim) };
+        (ir_expr(ExprKind::Product(out), ty, span), ty)
+    }
+
+    fn pow(
+        &mut self,
+        base: &ast::Expr,
+        exponent: &ast::Expr,
+        span: Span,
+        ctx: &Ctx,
+    ) -> (ir::Expr, Ty) {
+        let (b, bt) = self.num_expr(base, ctx);
+        let (x, xt) = self.num_expr(exponent, ctx);
+        if let Ty::Num(d) = xt {
+            if !d.is_none() {
+                self.report(
+                    Diagnostic::error("E0304", "the exponent of `^` must be dimensionless")
+                        .with_primary(exponent.span, format!("this is {}", xt.describe()))
+                        .with_help("divide the exponent by a reference value of its unit"),
+                );
+                return error_expr(span);
+            }
+        }
+        if bt == Ty::Error || xt == Ty::Error {
+            return error_expr(span);
+        }
+        let ty = match bt {
+            Ty::Num(d) if !d.is_none() => {
+                let Some(k) = ir::eval_const(&self.program, &x, &ir::EvalEnv::default()) else {
+                    self.report(
+                        Diagnostic::error("E0304", format!("a quantity with a dimension ({}) needs a constant exponent", d.describe()))
+                            .with_primary(exponent.span, "this exponent is not a constant")
+                            .with_secondary(base.span, format!("this is {}", bt.describe()))
+                            .with_help("make the base dimensionless (divide by a reference value) or use a constant exponent"),
+                    );
+                    return error_expr(span);
+                };
+                match d.powf(k) {
+                    Some(r) => Ty::Num(r),
+                    None => {
+                        self.report(
+                            Diagnostic::error(
+                                "E0304",
+                                format!("`{d}` to the power {k} has no integer dimension"),
+                            )
+                            .with_primary(span, "the result's unit exponents are not integers")
+                            .with_help(
+                                "dimensions must have integer exponents, e.g. `(m^2)^0.5` is `m`",
+                            ),
+                        );
+                        return error_expr(span);
+                    }
+                }
+            }
+            Ty::Zero => Ty::Zero,
+            _ => Ty::Num(Dim::NONE),
+        };
+        (
+            ir_expr(ExprKind::Pow(Box::new(b), Box::new(x)), ty, span),
+            ty,
+        )
+    }
+
+    fn unresolved(&mut self, name: &ast::Ident, ctx: &Ctx, extra: &[&str]) {
+        let mut candidates: Vec<String> = ctx.locals.iter().map(|l| l.name.clone()).collect();
+        candidates.extend(self.modules[ctx.module].scope.keys().cloned());
+        candidates.extend(extra.iter().map(|s| s.to_string()));
+        if ctx.time {
+            candidates.push("t".into());
+        }
+        let mut diag = Diagnostic::error(
+            "E0201",
+            format!("cannot find `{}` in this scope", name.name),
+        )
+        .with_primary(name.span, "not found");
+        if let Some(s) = suggest::closest(&name.name, candidates.iter().map(String::as_str)) {
+            diag = diag.with_help(format!("did you mean `{s}`?"));
+        }
+        self.report(diag);
+    }
+
+    fn name(&mut self, path: &ast::NamePath, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let span = path.span;
+        let first = &path.parts[0];
+        if path.parts.len() == 1 {
+            if let Some(l) = ctx.locals.iter().rev().find(|l| l.name == first.name) {
+                let ty = Ty::Num(l.dim);
+                return (ir_expr(ExprKind::Local(l.local), ty, span), ty);
+            }
+            if let Some((_, why)) = ctx.forbidden.iter().find(|(n, _)| *n == first.name) {
+                self.report(
+                    Diagnostic::error(
+                        "E0505",
+                        format!("`{}` cannot be used in {}", first.name, ctx.place),
+                    )
+                    .with_primary(span, why.to_string())
+                    .with_help("model arguments may depend on constants, parameters and `t` only"),
+                );
+                return error_expr(span);
+            }
+        }
+        let symbol = self.modules[ctx.module]
+            .scope
+            .get(&first.name)
+            .map(|(s, _)| *s);
+        match symbol {
+            None if path.parts.len() == 1 => match first.name.as_str() {
+                "t" if ctx.time => (
+                    ir_expr(ExprKind::Time, Ty::Num(Dim::TIME), span),
+                    Ty::Num(Dim::TIME),
+                ),
+                "t" => {
+                    self.report(
+                        Diagnostic::error("E0209", format!("time `t` is not available in {}", ctx.place))
+                            .with_primary(span, "no time here")
+                            .with_help("`t` exists inside models and phases; use `P.end.t` for a phase's end time"),
+                    );
+                    error_expr(span)
+                }
+                "pi" => (
+                    ir_expr(
+                        ExprKind::Number(std::f64::consts::PI),
+                        Ty::Num(Dim::NONE),
+                        span,
+                    ),
+                    Ty::Num(Dim::NONE),
+                ),
+                "inf" if ctx.inf => (
+                    ir_expr(ExprKind::Number(f64::INFINITY), Ty::Zero, span),
+                    Ty::Zero,
+                ),
+                "inf" => {
+                    self.report(
+                        Diagnostic::error("E0210", "`inf` is only allowed as a bound")
+                            .with_primary(span, "not a bound")
+                            .with_help("use `inf` in an interval such as `in [0, inf]`"),
+                    );
+                    error_expr(span)
+                }
+                _ if builtins::lookup(&first.name).is_some() => {
+                    self.report(
+                        Diagnostic::error(
+                            "E0402",
+                            format!("`{}` is a function; call it with arguments", first.name),
+                        )
+                        .with_primary(span, "a function used as a value"),
+                    );
+                    error_expr(span)
+                }
+                _ => {
+                    self.unresolved(first, ctx, &["pi"]);
+                    error_expr(span)
+                }
+            },
+            None => {
+                self.unresolved(first, ctx, &[]);
+                error_expr(span)
+            }
+            Some(Symbol::Module(m)) => {
+                if path.parts.len() != 2 {
+                    return self.bad_path(path, "`module.name`");
+                }
+                let member = &path.parts[1];
+                match self.modules[m].exports.get(&member.name).map(|(s, _)| *s) {
+                    Some(sym) => self.symbol_value(sym, member, span, ctx),
+                    None => {
+                        let names: Vec<String> = self.modules[m].exports.keys().cloned().collect();
+                        let mut diag = Diagnostic::error(
+                            "E0206",
+                            format!("`{}` is not defined in `{}`", member.name, first.name),
+                        )
+                        .with_primary(member.span, "not found in that module");
+                        if let Some(s) =
+                            suggest::closest(&member.name, names.iter().map(String::as_str))
+                        {
+                            diag = diag.with_help(format!("did you mean `{s}`?"));
+                        }
+                        self.report(diag);
+                        error_expr(span)
+                    }
+                }
+            }
+            Some(Symbol::Phase(p)) => self.phase_ref(p, path, ctx),
+            Some(sym) => {
+                if path.parts.len() != 1 {
+                    return self.bad_path(path, "a plain name");
+                }
+                self.symbol_value(sym, first, span, ctx)
+            }
+        }
+    }
+
+    fn bad_path(&mut self, path: &ast::NamePath, expected: &str) -> (ir::Expr, Ty) {
+        self.report(
+            Diagnostic::error(
+                "E0209",
+                format!("`{}` cannot be used with a `.` here", path.parts[0].name),
+            )
+            .with_primary(path.span, format!("expected {expected}")),
+        );
+        error_expr(path.span)
+    }
+
+    fn symbol_value(
+        &mut self,
+        sym: Symbol,
+        name: &ast::Ident,
+        span: Span,
+        ctx: &Ctx,
+    ) -> (ir::Expr, Ty) {
+        match sym {
+            Symbol::Const(c) => {
+                if !self.ensure_const(c) {
+                    return error_expr(span);
+                }
+                let ty = Ty::Num(self.program.consts[c].dim);
+                (ir_expr(ExprKind::Const(c), ty, span), ty)
+            }
+            Symbol::Param(p) if ctx.params => {
+                let ty = Ty::Num(self.program.params[p].dim);
+                (ir_expr(ExprKind::Param(p), ty, span), ty)
+            }
+            Symbol::Param(_) => {
+                self.report(
+                    Diagnostic::error("E0209", format!("parameter `{}` cannot be used in {}", name.name, ctx.place))
+                        .with_primary(span, "a mission parameter")
+                        .with_help("parameters are decision variables; constants, tables and grids must be known when compiling"),
+                );
+                error_expr(span)
+            }
+            other => {
+                self.report(
+                    Diagnostic::error(
+                        "E0402",
+                        format!("`{}` is {}, not a value", name.name, other.kind_name()),
+                    )
+                    .with_primary(span, format!("{} used as a value", other.kind_name()))
+                    .with_help(match other {
+                        Symbol::Fn(_) | Symbol::Table(_) => "call it with arguments: `name(x)`",
+                        _ => "use a constant, a parameter, a state or another value here",
+                    }),
+                );
+                error_expr(span)
+            }
+        }
+    }
+
+    /// `P.start.x`, `P.end.x`, `P.duration`.
+    fn phase_ref(&mut self, phase: ir::PhaseId, path: &ast::NamePath, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let span = path.span;
+        if !ctx.phase_refs {
+            self.report(
+                Diagnostic::error("E0209", format!("phase values cannot be used in {}", ctx.place))
+                    .with_primary(span, "a phase value")
+                    .with_help("`P.end.x`, `P.duration` and `P.integral(e)` belong in event constraints, costs, mission constraints and outputs"),
+            );
+            return error_expr(span);
+        }
+        let parts = &path.parts;
+        let member = parts.get(1).map(|p| p.name.as_str());
+        match (member, parts.len()) {
+            (Some("duration"), 2) => (
+                ir_expr(ExprKind::PhaseDuration(phase), Ty::Num(Dim::TIME), span),
+                Ty::Num(Dim::TIME),
+            ),
+            (Some(point @ ("start" | "end")), 3) => {
+                let point = if point == "start" {
+                    ir::PhasePoint::Start
+                } else {
+                    ir::PhasePoint::End
+                };
+                let var = &parts[2];
+                let Some(model) = self.phase_models.get(phase).copied().flatten() else {
+                    return error_expr(span);
+                };
+                if var.name == "t" {
+                    let ty = Ty::Num(Dim::TIME);
+                    return (
+                        ir_expr(
+                            ExprKind::PhaseValue {
+                                phase,
+                                point,
+                                var: ir::PhaseVar::Time,
+                            },
+                            ty,
+                            span,
+                        ),
+                        ty,
+                    );
+                }
+                let locals = self.model_locals(model);
+                match locals.iter().find(|l| l.name == var.name) {
+                    Some(l) => {
+                        let pv = match l.local {
+                            Local::State(i) => Some(ir::PhaseVar::State(i)),
+                            Local::Control(i) => Some(ir::PhaseVar::Control(i)),
+                            Local::ModelLet(i) => Some(ir::PhaseVar::ModelLet(i)),
+                            _ => None,
+                        };
+                        match pv {
+                            Some(v) => {
+                                let ty = Ty::Num(l.dim);
+                                (
+                                    ir_expr(
+                                        ExprKind::PhaseValue {
+                                            phase,
+                                            point,
+                                            var: v,
+                                        },
+                                        ty,
+                                        span,
+                                    ),
+                                    ty,
+                                )
+                            }
+                            None => {
+                                self.report(
+                                    Diagnostic::error(
+                                        "E0209",
+                                        format!(
+                                            "`{}` is a model argument, not a phase value",
+                                            var.name
+                                        ),
+                                    )
+                                    .with_primary(var.span, "a model argument")
+                                    .with_help("phase values are states, controls, lets and `t`"),
+                                );
+                                error_expr(span)
+                            }
+                        }
+                    }
+                    None => {
+                        let names: Vec<&str> = locals
+                            .iter()
+                            .map(|l| l.name.as_str())
+                            .chain(["t"])
+                            .collect();
+                        let mut diag = Diagnostic::error(
+                            "E0201",
+                            format!(
+                                "phase `{}` has no state, control or let `{}`",
+                                parts[0].name, var.name
+                            ),
+                        )
+                        .with_primary(var.span, "not in the phase's model");
+                        if let Some(s) = suggest::closest(&var.name, names.into_iter()) {
+                            diag = diag.with_help(format!("did you mean `{s}`?"));
+                        }
+                        self.report(diag);
+                        error_expr(span)
+                    }
+                }
+            }
+            _ => {
+                self.report(
+                    Diagnostic::error("E0209", format!("`{}` is a phase; use `{0}.start.x`, `{0}.end.x` or `{0}.duration`", parts[0].name))
+                        .with_primary(span, "not a phase value")
+                        .with_help("phase values are `P.start.NAME`, `P.end.NAME`, `P.duration` and `P.integral(EXPR)`"),
+                );
+                error_expr(span)
+            }
+        }
+    }
+
+    /// The locals of a model (args, states, controls, lets) as phase expressions see them.
+    pub(crate) fn model_locals(&self, model: ir::ModelId) -> Vec<LocalName> {
+        let m = &self.program.models[model];
+        let mut out = Vec::new();
+        for (i, a) in m.args.iter().enumerate() {
+            out.push(LocalName {
+                name: a.name.clone(),
+                local: Local::Arg(i),
+                dim: a.dim,
+            });
+        }
+        for (i, s) in m.states.iter().enumerate() {
+            out.push(LocalName {
+                name: s.name.clone(),
+                local: Local::State(i),
+                dim: s.dim,
+            });
+        }
+        for (i, c) in m.controls.iter().enumerate() {
+            out.push(LocalName {
+                name: c.name.clone(),
+                local: Local::Control(i),
+                dim: c.dim,
+            });
+        }
+        for (i, l) in m.lets.iter().enumerate() {
+            out.push(LocalName {
+                name: l.name.clone(),
+                local: Local::ModelLet(i),
+                dim: l.value.dim,
+            });
+        }
+        out
+    }
+
+    fn call(
+        &mut self,
+        callee: &ast::NamePath,
+        args: &[ast::Expr],
+        span: Span,
+        ctx: &Ctx,
+    ) -> (ir::Expr, Ty) {
+        let first = &callee.parts[0];
+        let symbol = self.modules[ctx.module]
+            .scope
+            .get(&first.name)
+            .map(|(s, _)| *s);
+        // Resolve the callee to a symbol (or a built-in).
+        let (target, name) = match (symbol, callee.parts.len()) {
+            (Some(Symbol::Phase(p)), 2) if callee.parts[1].name == "integral" => {
+                return self.integral(p, args, span, ctx);
+            }
+            (Some(Symbol::Module(m)), 2) => {
+                let member = &callee.parts[1];
+                match self.modules[m].exports.get(&member.name).map(|(s, _)| *s) {
+                    Some(sym) => (Some(sym), member),
+                    None => {
+                        self.report(
+                            Diagnostic::error(
+                                "E0206",
+                                format!("`{}` is not defined in `{}`", member.name, first.name),
+                            )
+                            .with_primary(member.span, "not found in that module"),
+                        );
+                        return error_expr(span);
+                    }
+                }
+            }
+            (Some(sym), 1) => (Some(sym), first),
+            (None, 1) => (None, first),
+            _ => {
+                self.report(
+                    Diagnostic::error(
+                        "E0402",
+                        format!(
+                            "`{}` cannot be called",
+                            callee
+                                .parts
+                                .iter()
+                                .map(|p| p.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(".")
+                        ),
+                    )
+                    .with_primary(callee.span, "not a function"),
+                );
+                return error_expr(span);
+            }
+        };
+        let mut checked = Vec::with_capacity(args.len());
+        for a in args {
+            checked.push(self.num_expr(a, ctx));
+        }
+        let any_error = checked.iter().any(|(_, t)| *t == Ty::Error);
+        match target {
+            Some(Symbol::Fn(f)) => {
+                if !self.ensure_fn(f) {
+                    return error_expr(span);
+                }
+                let params = self.program.functions[f].params.clone();
+                let result = self.program.functions[f].result_dim;
+                if !self.arity(&name.name, params.len(), args.len(), callee.span, span) || any_error
+                {
+                    return error_expr(span);
+                }
+                let mut ok = true;
+                for ((pname, pdim), (a, (_, ty))) in params.iter().zip(args.iter().zip(&checked)) {
+                    if !ty.fits(*pdim) {
+                        self.report(
+                            Diagnostic::error("E0301", format!("dimension mismatch: parameter `{pname}` of `{}` is {}, found {}", name.name, pdim.describe(), ty.describe()))
+                                .with_primary(a.span, format!("this is {}", ty.describe()))
+                                .with_help(format!("pass a value in a unit of `{pdim}`")),
+                        );
+                        ok = false;
+                    }
+                }
+                if !ok {
+                    return error_expr(span);
+                }
+                let ty = Ty::Num(result);
+                (
+                    ir_expr(
+                        ExprKind::Call(f, checked.into_iter().map(|(e, _)| e).collect()),
+                        ty,
+                        span,
+                    ),
+                    ty,
+                )
+            }
+            Some(Symbol::Table(t)) => {
+                if !self.ensure_table(t) {
+                    return error_expr(span);
+                }
+                let axes: Vec<(String, Dim)> = self.program.tables[t]
+                    .axes
+                    .iter()
+                    .map(|a| (a.name.clone(), a.dim))
+                    .collect();
+                let result = self.program.tables[t].result_dim;
+                if !self.arity(&name.name, axes.len(), args.len(), callee.span, span) || any_error {
+                    return error_expr(span);
+                }
+                let mut ok = true;
+                for ((aname, adim), (a, (_, ty))) in axes.iter().zip(args.iter().zip(&checked)) {
+                    if !ty.fits(*adim) {
+                        self.report(
+                            Diagnostic::error("E0301", format!("dimension mismatch: axis `{aname}` of table `{}` is {}, found {}", name.name, adim.describe(), ty.describe()))
+                                .with_primary(a.span, format!("this is {}", ty.describe())),
+                        );
+                        ok = false;
+                    }
+                }
+                if !ok {
+                    return error_expr(span);
+                }
+                let ty = Ty::Num(result);
+                (
+                    ir_expr(
+                        ExprKind::Table(t, checked.into_iter().map(|(e, _)| e).collect()),
+                        ty,
+                        span,
+                    ),
+                    ty,
+                )
+            }
+            Some(other) => {
+                self.report(
+                    Diagnostic::error(
+                        "E0402",
+                        format!("`{}` is {}, not a function", name.name, other.kind_name()),
+                    )
+                    .with_primary(callee.span, "cannot be called"),
+                );
+                error_expr(span)
+            }
+            None => {
+                if ctx.locals.iter().any(|l| l.name == name.name) {
+                    self.report(
+                        Diagnostic::error(
+                            "E0402",
+                            format!("`{}` is a value, not a function", name.name),
+                        )
+                        .with_primary(callee.span, "cannot be called")
+                        .with_help("write `*` for a product: `a * (b)`"),
+                    );
+                    return error_expr(span);
+                }
+                let Some((builtin, arity, rule)) = builtins::lookup(&name.name) else {
+                    let builtin_names: Vec<&str> =
+                        crate::ir::Builtin::ALL.iter().map(|b| b.name()).collect();
+                    let mut candidates: Vec<String> =
+                        self.modules[ctx.module].scope.keys().cloned().collect();
+                    candidates.extend(builtin_names.iter().map(|s| s.to_string()));
+                    let mut diag =
+                        Diagnostic::error("E0201", format!("cannot find function `{}`", name.name))
+                            .with_primary(callee.span, "not found");
+                    if let Some(s) =
+                        suggest::closest(&name.name, candidates.iter().map(String::as_str))
+                    {
+                        diag = diag.with_help(format!("did you mean `{s}`?"));
+                    }
+                    self.report(diag);
+                    return error_expr(span);
+                };
+                if !self.arity(
+                    builtins::signature(builtin),
+                    arity,
+                    args.len(),
+                    callee.span,
+                    span,
+                ) || any_error
+                {
+                    return error_expr(span);
+                }
+                let ty = self.builtin_ty(builtin, rule, args, &checked, span);
+                if ty == Ty::Error {
+                    return error_expr(span);
+                }
+                (
+                    ir_expr(
+                        ExprKind::Builtin(builtin, checked.into_iter().map(|(e, _)| e).collect()),
+                        ty,
+                        span,
+                    ),
+                    ty,
+                )
+            }
+        }
+    }
+
+    fn arity(
+        &mut self,
+        name: &str,
+        expected: usize,
+        found: usize,
+        _callee: Span,
+        span: Span,
+    ) -> bool {
+        if expected == found {
+            return true;
+        }
+        self.report(
+            Diagnostic::error(
+                "E0401",
+                format!(
+                    "`{name}` takes {expected} argument{}, found {found}",
+                    if expected == 1 { "" } else { "s" }
+                ),
+            )
+            .with_primary(
+                span,
+                format!(
+                    "{found} argument{} given",
+                    if found == 1 { "" } else { "s" }
+                ),
+            ),
+        );
+        false
+    }
+
+    fn builtin_ty(
+        &mut self,
+        b: ir::Builtin,
+        rule: BuiltinRule,
+        args: &[ast::Expr],
+        checked: &[(ir::Expr, Ty)],
+        span: Span,
+    ) -> Ty {
+        match rule {
+            BuiltinRule::Dimensionless => {
+                for (a, (_, ty)) in args.iter().zip(checked) {
+                    if !ty.fits(Dim::NONE) {
+                        self.report(
+                            Diagnostic::error("E0303", format!("`{}` needs a dimensionless argument, found {}", b.name(), ty.describe()))
+                                .with_primary(a.span, format!("this is {}", ty.describe()))
+                                .with_help("divide by a reference value to make it dimensionless (angles are dimensionless)"),
+                        );
+                        return Ty::Error;
+                    }
+                }
+                Ty::Num(Dim::NONE)
+            }
+            BuiltinRule::Sqrt => match checked[0].1 {
+                Ty::Num(d) => match d.powf(0.5) {
+                    Some(r) => Ty::Num(r),
+                    None => {
+                        self.report(
+                            Diagnostic::error("E0305", format!("`sqrt` of `{d}` has no integer dimension"))
+                                .with_primary(args[0].span, format!("this is {}", d.describe()))
+                                .with_help("the unit exponents under `sqrt` must be even, e.g. `m^2` or `m^2/s^2`"),
+                        );
+                        Ty::Error
+                    }
+                },
+                other => other,
+            },
+            BuiltinRule::Same | BuiltinRule::SameToNone => {
+                let mut reference: Option<(Dim, Span)> = None;
+                for (a, (_, ty)) in args.iter().zip(checked) {
+                    if let Ty::Num(d) = ty {
+                        match reference {
+                            Some((rd, rs)) if rd != *d => {
+                                self.mismatch(
+                                    &format!(
+                                        "the arguments of `{}` have different dimensions",
+                                        b.name()
+                                    ),
+                                    (rs, Ty::Num(rd)),
+                                    (a.span, *ty),
+                                    &format!(
+                                        "`{}` needs arguments of one dimension",
+                                        builtins::signature(b)
+                                    ),
+                                );
+                                return Ty::Error;
+                            }
+                            Some(_) => {}
+                            None => reference = Some((*d, a.span)),
+                        }
+                    }
+                }
+                let _ = span;
+                match rule {
+                    BuiltinRule::SameToNone => Ty::Num(Dim::NONE),
+                    _ => reference.map_or(Ty::Zero, |(d, _)| Ty::Num(d)),
+                }
+            }
+            BuiltinRule::Fixed(arg_dims, result) => {
+                for ((a, (_, ty)), d) in args.iter().zip(checked).zip(arg_dims) {
+                    if !ty.fits(*d) {
+                        self.report(
+                            Diagnostic::error(
+                                "E0301",
+                                format!(
+                                    "dimension mismatch: `{}` needs {}, found {}",
+                                    builtins::signature(b),
+                                    d.describe(),
+                                    ty.describe()
+                                ),
+                            )
+                            .with_primary(a.span, format!("this is {}", ty.describe())),
+                        );
+                        return Ty::Error;
+                    }
+                }
+                Ty::Num(result)
+            }
+        }
+    }
+
+    /// `P.integral(e)`: `e` in the context of P's model; the result is `dim(e) * s`.
+    fn integral(
+        &mut self,
+        phase: ir::PhaseId,
+        args: &[ast::Expr],
+        span: Span,
+        ctx: &Ctx,
+    ) -> (ir::Expr, Ty) {
+        if !ctx.phase_refs {
+            self.report(
+                Diagnostic::error("E0209", format!("phase integrals cannot be used in {}", ctx.place))
+                    .with_primary(span, "a phase integral")
+                    .with_help("`P.integral(e)` belongs in costs, mission constraints, event constraints and outputs"),
+            );
+            return error_expr(span);
+        }
+        if args.len() != 1 {
+            self.arity("P.integral(e)", 1, args.len(), span, span);
+            return error_expr(span);
+        }
+        let Some(model) = self.phase_models.get(phase).copied().flatten() else {
+            return error_expr(span);
+        };
+        // The integrand's names are P's model's states, controls and lets, and the mission's.
+        let mut inner = Ctx::new(ctx.module, "an integrand");
+        inner.locals = self.model_locals(model);
+        inner.time = true;
+        inner.params = true;
+        let (e, ty) = self.num_expr(&args[0], &inner);
+        if ty == Ty::Error {
+            return error_expr(span);
+        }
+        let ty = match ty {
+            Ty::Num(d) => Ty::Num(d.times(Dim::TIME)),
+            other => other,
+        };
+        (
+            ir_expr(ExprKind::PhaseIntegral(phase, Box::new(e)), ty, span),
+            ty,
+        )
+    }
+}
+
+pub(crate) fn cmp_op(op: ast::CmpOp) -> ir::CmpOp {
+    match op {
+        ast::CmpOp::Eq => ir::CmpOp::Eq,
+        ast::CmpOp::Ne => ir::CmpOp::Ne,
+        ast::CmpOp::Lt => ir::CmpOp::Lt,
+        ast::CmpOp::Le => ir::CmpOp::Le,
+        ast::CmpOp::Gt => ir::CmpOp::Gt,
+        ast::CmpOp::Ge => ir::CmpOp::Ge,
+    }
+}

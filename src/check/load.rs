@@ -1,0 +1,108 @@
+//! Reading input files: the checks that turn a path into source text or a clear E09xx
+//! diagnostic (missing, directory, empty, binary, non-UTF-8, too large).
+
+use crate::diag::{Diagnostic, Span};
+use std::path::Path;
+
+/// Files larger than this are refused (spans are `u32` byte offsets; no mission is near it).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Reads a file from disk. `at` is where the file was named (an import), or `DUMMY` for a
+/// file named on the command line.
+pub fn read_disk(path: &Path, at: Span) -> Result<String, Diagnostic> {
+    let shown = path.display();
+    let meta =
+        match std::fs::metadata(path) {
+            Ok(m) => m,
+            Err(_) => return Err(located(
+                Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
+                at,
+                "no such file",
+            )
+            .with_help(
+                "check the path; relative imports are resolved from the importing file's folder",
+            )),
+        };
+    if meta.is_dir() {
+        return Err(located(
+            Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
+            at,
+            "a directory",
+        )
+        .with_help("name a `.ocp` file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(located(
+            Diagnostic::error(
+                "E0907",
+                format!("`{shown}` is too large ({} bytes)", meta.len()),
+            ),
+            at,
+            "too large",
+        )
+        .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")));
+    }
+    let bytes = std::fs::read(path).map_err(|e| {
+        located(
+            Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
+            at,
+            "cannot be read",
+        )
+    })?;
+    decode(&shown.to_string(), bytes, at)
+}
+
+/// Checks that bytes are non-empty UTF-8 text.
+pub fn decode(shown: &str, bytes: Vec<u8>, at: Span) -> Result<String, Diagnostic> {
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(located(
+            Diagnostic::error("E0907", format!("`{shown}` is too large")),
+            at,
+            "too large",
+        ));
+    }
+    if bytes.contains(&0) {
+        let offset = bytes.iter().position(|b| *b == 0).unwrap_or(0);
+        return Err(located(
+            Diagnostic::error(
+                "E0902",
+                format!("`{shown}` is a binary file, not `.ocp` text"),
+            ),
+            at,
+            "binary file",
+        )
+        .with_note(format!("a NUL byte is at offset {offset}")));
+    }
+    let text = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let offset = e.utf8_error().valid_up_to();
+            return Err(located(
+                Diagnostic::error("E0903", format!("`{shown}` is not valid UTF-8")),
+                at,
+                "not UTF-8",
+            )
+            .with_note(format!("the first invalid byte is at offset {offset}"))
+            .with_help("save the file as UTF-8"));
+        }
+    };
+    if text.trim().is_empty() {
+        return Err(located(
+            Diagnostic::error("E0901", format!("`{shown}` is empty")),
+            at,
+            "empty file",
+        )
+        .with_help(
+            "a mission needs at least one item, e.g. `param x in [0, 1]` and `minimize x`",
+        ));
+    }
+    Ok(text)
+}
+
+fn located(diag: Diagnostic, at: Span, label: &str) -> Diagnostic {
+    if at.is_dummy() {
+        diag
+    } else {
+        diag.with_primary(at, label)
+    }
+}

@@ -1,0 +1,121 @@
+//! Units: names, SI prefixes and their SI factors and dimensions (spec §1). Turns an AST
+//! unit (`[km/s^2]`) into (factor to SI, dimension).
+
+use crate::diag::Diagnostic;
+use crate::ir::Dim;
+use crate::syntax::ast::Unit;
+
+const fn d(e: [i16; 7]) -> Dim {
+    Dim(e)
+}
+
+/// Units that take SI prefixes: (name, SI factor, dimension).
+const PREFIXABLE: &[(&str, f64, Dim)] = &[
+    ("m", 1.0, d([1, 0, 0, 0, 0, 0, 0])),
+    ("g", 1e-3, d([0, 1, 0, 0, 0, 0, 0])),
+    ("s", 1.0, d([0, 0, 1, 0, 0, 0, 0])),
+    ("A", 1.0, d([0, 0, 0, 1, 0, 0, 0])),
+    ("K", 1.0, d([0, 0, 0, 0, 1, 0, 0])),
+    ("mol", 1.0, d([0, 0, 0, 0, 0, 1, 0])),
+    ("cd", 1.0, d([0, 0, 0, 0, 0, 0, 1])),
+    ("N", 1.0, d([1, 1, -2, 0, 0, 0, 0])),
+    ("Pa", 1.0, d([-1, 1, -2, 0, 0, 0, 0])),
+    ("J", 1.0, d([2, 1, -2, 0, 0, 0, 0])),
+    ("W", 1.0, d([2, 1, -3, 0, 0, 0, 0])),
+    ("Hz", 1.0, d([0, 0, -1, 0, 0, 0, 0])),
+    ("bar", 1e5, d([-1, 1, -2, 0, 0, 0, 0])),
+    ("rad", 1.0, d([0; 7])),
+];
+
+/// Units without prefixes.
+const PLAIN: &[(&str, f64, Dim)] = &[
+    ("kg", 1.0, d([0, 1, 0, 0, 0, 0, 0])),
+    ("t", 1e3, d([0, 1, 0, 0, 0, 0, 0])),
+    ("min", 60.0, d([0, 0, 1, 0, 0, 0, 0])),
+    ("h", 3600.0, d([0, 0, 1, 0, 0, 0, 0])),
+    ("day", 86400.0, d([0, 0, 1, 0, 0, 0, 0])),
+    ("deg", std::f64::consts::PI / 180.0, d([0; 7])),
+    ("ft", 0.3048, d([1, 0, 0, 0, 0, 0, 0])),
+    ("nmi", 1852.0, d([1, 0, 0, 0, 0, 0, 0])),
+    ("lbm", 0.45359237, d([0, 1, 0, 0, 0, 0, 0])),
+    ("lbf", 4.4482216152605, d([1, 1, -2, 0, 0, 0, 0])),
+    ("slug", 14.593902937206364, d([0, 1, 0, 0, 0, 0, 0])),
+];
+
+const PREFIXES: &[(char, f64)] = &[
+    ('n', 1e-9),
+    ('u', 1e-6),
+    ('m', 1e-3),
+    ('c', 1e-2),
+    ('k', 1e3),
+    ('M', 1e6),
+    ('G', 1e9),
+];
+
+/// The SI factor and dimension of one unit name, with or without a prefix.
+pub fn lookup(name: &str) -> Option<(f64, Dim)> {
+    if let Some(&(_, f, dim)) = PLAIN.iter().chain(PREFIXABLE).find(|(n, _, _)| *n == name) {
+        return Some((f, dim));
+    }
+    let mut chars = name.chars();
+    let first = chars.next()?;
+    let rest = chars.as_str();
+    let &(_, pf) = PREFIXES.iter().find(|(p, _)| *p == first)?;
+    let &(_, f, dim) = PREFIXABLE.iter().find(|(n, _, _)| *n == rest)?;
+    Some((pf * f, dim))
+}
+
+/// Every unit name without prefix (for "did you mean" suggestions).
+pub fn all_names() -> impl Iterator<Item = &'static str> {
+    PLAIN.iter().chain(PREFIXABLE).map(|(n, _, _)| *n)
+}
+
+/// The SI factor and dimension of a unit expression, or E0302 diagnostics for unknown names.
+pub fn evaluate(unit: &Unit) -> Result<(f64, Dim), Vec<Diagnostic>> {
+    let mut factor = 1.0f64;
+    let mut dim = Dim::NONE;
+    let mut errors = Vec::new();
+    for f in &unit.factors {
+        let Some(name) = &f.name else { continue };
+        match lookup(&name.name) {
+            Some((uf, ud)) => {
+                factor *= uf.powi(f.power);
+                dim = dim.times(ud.powi(f.power));
+            }
+            None => {
+                let mut diag = Diagnostic::error("E0302", format!("unknown unit `{}`", name.name))
+                    .with_primary(name.span, "not a known unit");
+                if let Some(s) = super::suggest::closest(&name.name, all_names()) {
+                    diag = diag.with_help(format!("did you mean `{s}`?"));
+                } else {
+                    diag = diag.with_help("units are SI names with prefixes (`km`, `kN`) and `deg`, `h`, `ft`...; see docs/language.md §1");
+                }
+                errors.push(diag);
+            }
+        }
+    }
+    if errors.is_empty() {
+        Ok((factor, dim))
+    } else {
+        Err(errors)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefixes_scale_si_units() {
+        assert_eq!(lookup("km"), Some((1e3, Dim::LENGTH)));
+        assert_eq!(lookup("kg"), Some((1.0, Dim::MASS)));
+        let (f, dim) = lookup("kN").unwrap();
+        assert!((f - 1e3).abs() < 1e-12 && dim == Dim([1, 1, -2, 0, 0, 0, 0]));
+        assert_eq!(lookup("min"), Some((60.0, Dim::TIME)));
+        assert_eq!(lookup("ms"), Some((1e-3, Dim::TIME)));
+        let (f, _) = lookup("mbar").unwrap();
+        assert!((f - 100.0).abs() < 1e-9);
+        assert!(lookup("kdeg").is_none());
+        assert!(lookup("furlong").is_none());
+    }
+}

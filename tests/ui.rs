@@ -1,0 +1,75 @@
+//! The malformed-mission corpus: every `tests/ui/*.ocp` is checked and its plain-text
+//! diagnostics are snapshotted together with the source (`tests/ui/snapshots/`). Each file
+//! must fail to check, and every error code of `ocp explain` must appear in some snapshot.
+
+use ocp::check::{self, explain, CheckOptions};
+use ocp::diag::{render_plain, SourceMap};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+fn stdlib_options() -> CheckOptions {
+    CheckOptions {
+        stdlib: check::StdlibSource::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib")),
+    }
+}
+
+#[test]
+fn ui_corpus() {
+    let dir = Path::new("tests/ui");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .expect("tests/ui exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "ocp"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 40, "the corpus has {} files", files.len());
+    let mut codes_seen = BTreeSet::new();
+    let mut clean = Vec::new();
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("ui/snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        for path in &files {
+            let mut sources = SourceMap::new();
+            let diags = match check::check_file(path, &stdlib_options(), &mut sources) {
+                Ok(_) => {
+                    clean.push(path.display().to_string());
+                    continue;
+                }
+                Err(d) => d,
+            };
+            for d in &diags {
+                codes_seen.insert(d.code);
+            }
+            // Control bytes (the binary test file) are shown escaped so snapshots stay text.
+            let source: String = String::from_utf8_lossy(&std::fs::read(path).unwrap_or_default())
+                .chars()
+                .map(|c| {
+                    if c.is_control() && c != '\n' {
+                        format!("\\x{:02x}", c as u32)
+                    } else {
+                        c.to_string()
+                    }
+                })
+                .collect();
+            let rendered = render_plain(&sources, &diags);
+            let name = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("unnamed")
+                .to_string();
+            insta::assert_snapshot!(name, format!("{source}\n---\n{rendered}"));
+        }
+    });
+    assert!(
+        clean.is_empty(),
+        "these ui files check clean, but every ui file must fail: {clean:?}"
+    );
+    // E0907 (file too large) is covered by tests/hostile.rs.
+    let missing: Vec<&str> = explain::CODES
+        .iter()
+        .map(|(c, _, _)| *c)
+        .filter(|c| !codes_seen.contains(c) && *c != "E0907")
+        .collect();
+    assert!(missing.is_empty(), "codes without a ui test: {missing:?}");
+}
