@@ -21,6 +21,37 @@ fn program(path: &str) -> ocp::ir::Program {
     }
 }
 
+/// The atmosphere builtins only: the classic models call no coast distance.
+fn no_data_builtins() -> ocp::builtins::BuiltinLibrary {
+    ocp::builtins::BuiltinLibrary::new(None).expect("no data to load")
+}
+
+/// Every builtin, with the shipped coast field.
+fn all_builtins() -> ocp::builtins::BuiltinLibrary {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib/data/coast_field.bin");
+    let bytes = std::fs::read(path).expect("the coast field ships in stdlib/data");
+    ocp::builtins::BuiltinLibrary::new(Some(&bytes)).expect("the shipped field decodes")
+}
+
+#[test]
+fn every_model_of_the_ariane_mission_lowers_with_the_rust_builtins() {
+    let program = program("models/ariane5/case1.ocp");
+    let library = all_builtins();
+    assert!(!program.models.is_empty());
+    for id in 0..program.models.len() {
+        let lowered = lower_model_rhs(&program, id, &library);
+        assert!(
+            lowered.is_ok(),
+            "model {} does not lower: {:?}",
+            program.models[id].name,
+            lowered.err()
+        );
+    }
+    // Without the field, a model calling the atmosphere still lowers: only coast_distance needs data.
+    let bare = no_data_builtins();
+    assert!(bare.get("us76_density").is_some() && bare.get("coast_distance").is_none());
+}
+
 fn model_id(program: &ocp::ir::Program, name: &str) -> usize {
     program
         .models
@@ -32,7 +63,9 @@ fn model_id(program: &ocp::ir::Program, name: &str) -> usize {
 #[test]
 fn lowered_goddard_matches_the_hand_derived_jacobian() {
     let program = program("models/classic/goddard.ocp");
-    let (tape, layout) = lower_model_rhs(&program, model_id(&program, "goddard")).expect("lowers");
+    let (tape, layout) =
+        lower_model_rhs(&program, model_id(&program, "goddard"), &no_data_builtins())
+            .expect("lowers");
     assert_eq!(
         (layout.n_states, layout.n_controls, layout.n_args),
         (3, 1, 0)
@@ -81,7 +114,9 @@ fn lowered_goddard_matches_the_hand_derived_jacobian() {
 #[test]
 fn lowered_delta3_matches_the_hand_derived_jacobian() {
     let program = program("models/classic/delta3.ocp");
-    let (tape, layout) = lower_model_rhs(&program, model_id(&program, "delta3")).expect("lowers");
+    let (tape, layout) =
+        lower_model_rhs(&program, model_id(&program, "delta3"), &no_data_builtins())
+            .expect("lowers");
     assert_eq!(
         (layout.n_states, layout.n_controls, layout.n_args),
         (7, 3, 2)
@@ -132,6 +167,7 @@ fn lowered_delta3_matches_the_hand_derived_jacobian() {
 #[test]
 fn lowered_goddard_tape_printout() {
     let program = program("models/classic/goddard.ocp");
-    let (tape, _) = lower_model_rhs(&program, model_id(&program, "goddard")).expect("lowers");
+    let (tape, _) = lower_model_rhs(&program, model_id(&program, "goddard"), &no_data_builtins())
+        .expect("lowers");
     insta::assert_snapshot!(tape.to_string());
 }

@@ -19,17 +19,8 @@ pub use us76::{
     Atmosphere, Derivatives, State, Us76Density, Us76Pressure, Us76SoundSpeed, Us76Temperature,
 };
 
-/// A function of `n_args` real arguments with exact first and second derivatives.
-///
-/// This is the local twin of `crate::tape::Builtin` (same signature); the two are unified at merge.
-pub trait Builtin: Send + Sync {
-    /// The name under which `.ocp` code calls the function, e.g. `us76_density`.
-    fn name(&self) -> &str;
-    /// Number of real arguments.
-    fn n_args(&self) -> usize;
-    /// Value; gradient (len n_args); Hessian lower triangle, row-major, len n(n+1)/2.
-    fn eval(&self, args: &[f64], grad: &mut [f64], hess: &mut [f64]) -> Result<f64, String>;
-}
+/// The tape's built-in function interface: value, gradient and lower-triangle Hessian.
+pub use crate::tape::Builtin;
 
 /// Checks the buffer lengths a [`Builtin::eval`] caller passed, so every builtin reports a
 /// mismatch the same way instead of panicking on an index.
@@ -65,4 +56,34 @@ pub fn atmosphere_builtins() -> Vec<Box<dyn Builtin>> {
         Box::new(Us76Temperature),
         Box::new(Us76SoundSpeed),
     ]
+}
+
+/// The Rust-implemented builtins a lowering may call, looked up by their `.ocp` name. The coast
+/// distance is present only when its field was given: loading it takes tens of milliseconds,
+/// so callers load it only for missions that use it.
+pub struct BuiltinLibrary {
+    functions: Vec<std::sync::Arc<dyn Builtin>>,
+}
+
+impl BuiltinLibrary {
+    /// The atmosphere builtins, plus `coast_distance` when `coast_field` holds the bytes of
+    /// `stdlib/data/coast_field.bin`.
+    pub fn new(coast_field: Option<&[u8]>) -> Result<BuiltinLibrary, String> {
+        let mut functions: Vec<std::sync::Arc<dyn Builtin>> = vec![
+            std::sync::Arc::new(Us76Density),
+            std::sync::Arc::new(Us76Pressure),
+            std::sync::Arc::new(Us76Temperature),
+            std::sync::Arc::new(Us76SoundSpeed),
+        ];
+        if let Some(bytes) = coast_field {
+            let field = CoastField::from_bytes(bytes).map_err(|e| e.to_string())?;
+            functions.push(std::sync::Arc::new(CoastDistance::new(field)));
+        }
+        Ok(BuiltinLibrary { functions })
+    }
+
+    /// The builtin called `name` in `.ocp` code, if this library has it.
+    pub fn get(&self, name: &str) -> Option<std::sync::Arc<dyn Builtin>> {
+        self.functions.iter().find(|f| f.name() == name).cloned()
+    }
 }

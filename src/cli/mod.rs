@@ -58,12 +58,19 @@ pub fn options_from_env() -> CheckOptions {
 
 /// `ocp check --emit tape`: each model's right-hand side as a tape on stdout; lowering errors
 /// on stderr. Returns false if a model could not be lowered.
-fn print_model_tapes(program: &Program, sources: &SourceMap) -> bool {
+fn print_model_tapes(program: &Program, sources: &SourceMap, options: &CheckOptions) -> bool {
     use std::io::Write;
+    let library = match builtin_library(options) {
+        Ok(library) => library,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return false;
+        }
+    };
     let mut all_lowered = true;
     let mut stdout = std::io::stdout().lock();
     for (id, model) in program.models.iter().enumerate() {
-        match crate::lower::lower_model_rhs(program, id) {
+        match crate::lower::lower_model_rhs(program, id, &library) {
             Ok((tape, _)) => {
                 // A closed pipe (`| head`) ends the printout quietly; it is not an error.
                 if writeln!(stdout, "model {}:\n{tape}", model.name).is_err() {
@@ -77,6 +84,18 @@ fn print_model_tapes(program: &Program, sources: &SourceMap) -> bool {
         }
     }
     all_lowered
+}
+
+/// The Rust builtins for lowering, with the coast field from the stdlib (embedded, or the
+/// `OCP_STDLIB` directory).
+pub fn builtin_library(options: &CheckOptions) -> Result<crate::builtins::BuiltinLibrary, String> {
+    let field = match crate::check::stdlib::read(&options.stdlib, "data/coast_field.bin") {
+        Some(Ok(bytes)) => bytes,
+        Some(Err(e)) => return Err(format!("cannot read stdlib/data/coast_field.bin: {e}")),
+        None => return Err("stdlib/data/coast_field.bin is missing".into()),
+    };
+    crate::builtins::BuiltinLibrary::new(Some(&field))
+        .map_err(|e| format!("stdlib/data/coast_field.bin: {e}"))
 }
 
 /// A one-line summary of a checked program.
@@ -157,7 +176,8 @@ pub fn main() -> i32 {
                 match check::check_file(file, &options, &mut sources) {
                     Ok(program) => {
                         println!("{}: ok ({})", file.display(), summary(&program));
-                        if emit.as_deref() == Some("tape") && !print_model_tapes(&program, &sources)
+                        if emit.as_deref() == Some("tape")
+                            && !print_model_tapes(&program, &sources, &options)
                         {
                             code = EXIT_ERRORS;
                         }

@@ -9,6 +9,7 @@
 //! This module reads the IR and writes the graph; it knows nothing of syntax, and it does not
 //! evaluate anything itself. Errors (E10xx) are diagnostics on the expression's span.
 
+use crate::builtins::BuiltinLibrary;
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, ExprKind, Local, ModelId, Program};
 use crate::tape::{self, Graph, NodeId, Table};
@@ -52,6 +53,7 @@ impl ModelInputs {
 pub fn lower_model_rhs(
     program: &Program,
     model_id: ModelId,
+    library: &BuiltinLibrary,
 ) -> Result<(tape::Tape, ModelInputs), Diagnostic> {
     let model = program.models.get(model_id).ok_or_else(|| {
         Diagnostic::error("E1001", format!("model index {model_id} does not exist"))
@@ -83,6 +85,8 @@ pub fn lower_model_rhs(
         graph,
         model_lets: vec![None; model.lets.len()],
         tables: HashMap::new(),
+        library,
+        builtins: HashMap::new(),
     };
     let mut outputs = Vec::with_capacity(model.ders.len());
     for der in &model.ders {
@@ -114,6 +118,9 @@ struct Lowering<'a> {
     graph: Graph,
     model_lets: Vec<Option<NodeId>>,
     tables: HashMap<usize, tape::TableId>,
+    library: &'a BuiltinLibrary,
+    /// Each Rust builtin is registered in the graph once, on first use.
+    builtins: HashMap<&'static str, tape::BuiltinId>,
 }
 
 fn unsupported(span: Span, what: &str) -> Diagnostic {
@@ -367,14 +374,28 @@ impl Lowering<'_> {
             | B::Us76Temperature
             | B::Us76SoundSpeed
             | B::CoastDistance => {
-                return Err(Diagnostic::error(
-                    "E1006",
-                    format!("`{}` is not yet connected to the tape", b.name()),
-                )
-                .with_primary(span, "this builtin")
-                .with_note(
-                    "the Rust implementations in `builtins` are not merged with the lowering yet",
-                ));
+                let name = b.name();
+                let id = match self.builtins.get(name) {
+                    Some(&id) => id,
+                    None => {
+                        let function = self.library.get(name).ok_or_else(|| {
+                            Diagnostic::error(
+                                "E1006",
+                                format!("`{name}` is not available: its data could not be loaded"),
+                            )
+                            .with_primary(span, "this builtin")
+                            .with_note("coast_distance needs the field stdlib/data/coast_field.bin")
+                        })?;
+                        arity(function.n_args())?;
+                        let id = self.graph.add_builtin(function);
+                        self.builtins.insert(name, id);
+                        id
+                    }
+                };
+                self.graph.call(id, x).map_err(|e| {
+                    Diagnostic::error("E1002", format!("internal lowering error: {e}"))
+                        .with_primary(span, "in this call")
+                })?
             }
         })
     }
