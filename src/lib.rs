@@ -3,7 +3,7 @@
 //! The pipeline, one module per stage, data flowing forward only:
 //! `syntax` (parse) → `check` (names, dimensions; produces `ir`) → `lower` (IR → expression
 //! DAG) → `tape` (AD tapes) → `transcribe` (multiple-shooting NLP, using `integrate`) →
-//! `sqp` (solve, QPs in Clarabel) → `report`. `diag` is the shared diagnostic type, `nlp` the
+//! `sqp` (solve, QPs in Clarabel) → `report` (to come). `diag` is the shared diagnostic type, `nlp` the
 //! contract between transcription and solver, `builtins` the Rust-implemented functions
 //! (atmosphere, coast distance). `cli` owns the terminal and the files; the library does no IO
 //! beyond what its API is for.
@@ -16,7 +16,6 @@ pub mod integrate;
 pub mod ir;
 pub mod lower;
 pub mod nlp;
-pub mod report;
 pub mod sqp;
 pub mod syntax;
 pub mod tape;

@@ -1,1 +1,0 @@
-//! (module report: to be written; see docs/architecture.md)
