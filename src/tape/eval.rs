@@ -248,11 +248,9 @@ impl Tape {
             JacobianStrategy::SparseForward => {
                 let plan = &self.jacobian_plan;
                 plan.propagate(&mut ws.d, &mut ws.sparse_tangents);
-                // Only the structural nonzeros can be non-finite: check those, then scatter.
-                if !plan.outputs_finite(&ws.sparse_tangents) {
+                if !plan.gather_dense(&ws.sparse_tangents, jacobian) {
                     return Err(self.diagnose(ws, Stage::First));
                 }
-                plan.scatter_dense(&ws.sparse_tangents, jacobian);
                 return Ok(());
             }
             JacobianStrategy::DenseForward => {

@@ -72,10 +72,10 @@ pub(crate) struct JacobianPlan {
     n_operations: usize,
     /// Instructions' partial counts summed (cost of one dense direction).
     n_partials: usize,
-    /// Dense Jacobian (row-major) from the output tangents: (dense index, tangent position)
-    /// for every structural nonzero, and the dense indices of all other entries.
-    dense_scatter: Vec<(u32, u32)>,
-    dense_zeros: Vec<u32>,
+    /// Dense Jacobian (row-major) from the output tangents: for every dense entry, the
+    /// tangent position it copies (structural zeros copy the always-zero position after the
+    /// tangents), so the scatter is one sequential loop with no branch.
+    dense_gather: Vec<u32>,
 }
 
 impl JacobianPlan {
@@ -231,16 +231,16 @@ impl JacobianPlan {
             }
             plan.emit_terms(out, &sources, &deps);
         }
-        let n = n_inputs;
-        for (row, &slot) in tape.outputs.iter().enumerate() {
+        let zero_position = plan.deps.len() as u32;
+        for &slot in &tape.outputs {
             let range = plan.range_of(slot as usize);
             let cols = &plan.deps[range.clone()];
-            for col in 0..n {
-                let dense = (row * n + col) as u32;
-                match cols.binary_search(&(col as u32)) {
-                    Ok(q) => plan.dense_scatter.push((dense, (range.start + q) as u32)),
-                    Err(_) => plan.dense_zeros.push(dense),
-                }
+            for col in 0..n_inputs {
+                plan.dense_gather
+                    .push(match cols.binary_search(&(col as u32)) {
+                        Ok(q) => (range.start + q) as u32,
+                        Err(_) => zero_position,
+                    });
             }
         }
         plan.n_coefficients = next_coef as usize - tape.d_len;
@@ -270,8 +270,9 @@ impl JacobianPlan {
         self.offsets[slot] as usize..self.offsets[slot + 1] as usize
     }
 
+    /// Length of the compact tangent array: the tangents, then one position that stays 0.
     pub(crate) fn n_tangents(&self) -> usize {
-        self.deps.len()
+        self.deps.len() + 1
     }
 
     /// (scalar coefficient operations, tangent terms) per evaluation.
@@ -294,21 +295,16 @@ impl JacobianPlan {
         }
     }
 
-    /// Whether every structural nonzero of the output tangents is finite.
-    pub(crate) fn outputs_finite(&self, tan: &[f64]) -> bool {
-        self.dense_scatter
-            .iter()
-            .all(|&(_, pos)| tan[pos as usize].is_finite())
-    }
-
-    /// The dense row-major Jacobian from the output tangents.
-    pub(crate) fn scatter_dense(&self, tan: &[f64], jacobian: &mut [f64]) {
-        for &(dense, pos) in &self.dense_scatter {
-            jacobian[dense as usize] = tan[pos as usize];
+    /// The dense row-major Jacobian from the output tangents; returns whether every entry is
+    /// finite (checked in the same pass: `v * 0` is 0 for finite `v`, NaN otherwise).
+    pub(crate) fn gather_dense(&self, tan: &[f64], jacobian: &mut [f64]) -> bool {
+        let mut check = 0.0;
+        for (entry, &pos) in jacobian.iter_mut().zip(&self.dense_gather) {
+            let v = tan[pos as usize];
+            *entry = v;
+            check += v * 0.0;
         }
-        for &dense in &self.dense_zeros {
-            jacobian[dense as usize] = 0.0;
-        }
+        check == 0.0
     }
 
     /// Writes the constant coefficients into the partials buffer.
@@ -349,7 +345,7 @@ impl JacobianPlan {
         // Tangent positions are computed in order, each from earlier ones only. One flat loop
         // over the terms; the running sum is stored after every term (the last store of a
         // position is its value), so no branch depends on how many terms a position has.
-        let first = tan.len() - self.term_ends.len();
+        let first = self.deps.len() - self.term_ends.len();
         let mut acc = 0.0;
         let mut position = 0usize;
         let mut next_end = self.term_ends.first().copied().unwrap_or(0) as usize;
