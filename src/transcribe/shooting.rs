@@ -1,0 +1,691 @@
+//! `Shooting`: the multiple-shooting NLP over a `Plan`, as the `nlp::Nlp` the SQP solves.
+//!
+//! Evaluates every group (integrate each shooting interval sub-interval by sub-interval,
+//! chaining the sensitivities; evaluate path and node-bound tapes at nodes and interior points),
+//! the mission tape and the linear rows, and scatters Jacobian entries into a CSC pattern fixed
+//! at construction. Entries are emitted in one deterministic order (the same loops make the
+//! pattern and the values), so a value lands where its pattern entry is without searching.
+//!
+//! Knows nothing of syntax or the checker; owns the integrators, tape workspaces and buffers.
+//! `freeze_steps` records the step sequences so later evaluations replay them (frozen steps:
+//! finite differences then differentiate the same discrete map the sensitivities do).
+
+use super::affine::Affine;
+use super::phase_rhs::PhaseRhs;
+use super::plan::{Group, Plan};
+use crate::integrate::{
+    Dopri5Settings, IntegrateError, Integrator, IntervalOutput, IntervalRequest, Method,
+    Rk4Settings, SensitivityMode, StepSequence,
+};
+use crate::nlp::{CscPattern, EvalError, Nlp, RowLabel};
+use crate::tape::TapeWorkspace;
+use std::ops::Range;
+
+/// Integration settings of the transcription.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegratorChoice {
+    Dopri5 { rtol: f64, atol: f64, max_steps: usize },
+    /// Fixed-step RK4 with this many steps per shooting interval (at least).
+    Rk4 { steps_per_interval: usize },
+}
+
+impl Default for IntegratorChoice {
+    fn default() -> IntegratorChoice {
+        IntegratorChoice::Dopri5 {
+            rtol: 1e-10,
+            atol: 1e-10,
+            max_steps: 100_000,
+        }
+    }
+}
+
+/// Where Jacobian entries go: recorded as (row, var) to build the pattern, or written.
+enum Sink<'a> {
+    Discard,
+    Structure(&'a mut Vec<(usize, usize)>),
+    Values {
+        values: &'a mut [f64],
+        positions: &'a [usize],
+        next: usize,
+    },
+}
+
+impl Sink<'_> {
+    fn push(&mut self, row: usize, var: usize, value: f64) {
+        match self {
+            Sink::Discard => {}
+            Sink::Structure(entries) => entries.push((row, var)),
+            Sink::Values {
+                values,
+                positions,
+                next,
+            } => {
+                values[positions[*next]] += value;
+                *next += 1;
+            }
+        }
+    }
+}
+
+struct PhaseWork {
+    rhs: PhaseRhs,
+    integrator: Integrator,
+    output: IntervalOutput,
+    point_ws: Option<TapeWorkspace>,
+    point_inputs: Vec<f64>,
+    point_values: Vec<f64>,
+    point_jacobian: Vec<f64>,
+}
+
+pub struct Shooting {
+    plan: Plan,
+    work: Vec<PhaseWork>,
+    mission_ws: TapeWorkspace,
+    mission_inputs: Vec<f64>,
+    mission_values: Vec<f64>,
+    mission_jacobian: Vec<f64>,
+    pattern: CscPattern,
+    positions: Vec<usize>,
+    x0: Vec<f64>,
+    frozen: Option<Vec<Vec<StepSequence>>>,
+    recorded: Vec<Vec<StepSequence>>,
+    recording: bool,
+    /// Number of interval integrations since construction (for reports and benches).
+    pub integrations: usize,
+}
+
+impl std::fmt::Debug for Shooting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Shooting")
+            .field("n_vars", &self.plan.vars.len())
+            .field("n_cons", &self.plan.rows.len())
+            .finish()
+    }
+}
+
+fn method_for(choice: &IntegratorChoice, min_width: f64) -> Method {
+    match *choice {
+        IntegratorChoice::Dopri5 {
+            rtol,
+            atol,
+            max_steps,
+        } => {
+            let mut s = Dopri5Settings::with_tolerances(rtol, atol);
+            s.max_steps = max_steps;
+            Method::Dopri5(s)
+        }
+        IntegratorChoice::Rk4 { steps_per_interval } => Method::Rk4(Rk4Settings {
+            max_step: min_width / steps_per_interval.max(1) as f64,
+        }),
+    }
+}
+
+impl Shooting {
+    pub fn new(plan: Plan, integrator: &IntegratorChoice) -> Result<Shooting, String> {
+        let mut work = Vec::new();
+        for p in &plan.phases {
+            let n_params = p.layout.n_params;
+            let rhs = PhaseRhs::new(p.rhs_tape.clone(), p.n_states, p.n_controls, n_params, p.n_q)?;
+            let n = p.n_states + p.n_quadratures;
+            let mut nominal = p.state_nominal.clone();
+            nominal.extend(std::iter::repeat_n(1.0, p.n_quadratures));
+            let min_width = p
+                .node_tau
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .fold(1.0, f64::min);
+            let integrator = Integrator::new(
+                method_for(integrator, min_width),
+                n,
+                rhs_params(&rhs),
+                &nominal,
+            )
+            .map_err(|e| e.to_string())?;
+            let output = integrator.new_output();
+            let (point_ws, n_out, n_in) = match &p.point_tape {
+                Some(t) => (Some(TapeWorkspace::new(t)), t.n_outputs(), t.n_inputs()),
+                None => (None, 0, 0),
+            };
+            work.push(PhaseWork {
+                rhs,
+                integrator,
+                output,
+                point_ws,
+                point_inputs: vec![0.0; n_in],
+                point_values: vec![0.0; n_out],
+                point_jacobian: vec![0.0; n_out * n_in],
+            });
+        }
+        let m = &plan.mission.tape;
+        let mission_ws = TapeWorkspace::new(m);
+        let (mi, mo) = (m.n_inputs(), m.n_outputs());
+        let x0 = plan.vars.guess.clone();
+        let recorded = plan.groups.iter().map(|g| vec![StepSequence::default(); g.subs.len()]).collect();
+        let mut shooting = Shooting {
+            work,
+            mission_ws,
+            mission_inputs: vec![0.0; mi],
+            mission_values: vec![0.0; mo],
+            mission_jacobian: vec![0.0; mi * mo],
+            pattern: CscPattern::default(),
+            positions: Vec::new(),
+            x0,
+            frozen: None,
+            recorded,
+            recording: false,
+            integrations: 0,
+            plan,
+        };
+        let mut entries = Vec::new();
+        shooting.emit_structure(&mut entries);
+        let (n_rows, n_cols) = (shooting.plan.rows.len(), shooting.plan.vars.len());
+        shooting.pattern = CscPattern::from_triplets(n_rows, n_cols, &entries);
+        shooting.positions = entries
+            .iter()
+            .map(|&(r, c)| shooting.pattern.find(r, c).unwrap_or(0))
+            .collect();
+        Ok(shooting)
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    pub fn set_initial_point(&mut self, x0: Vec<f64>) {
+        self.x0 = x0;
+    }
+
+    /// Evaluates at `x` recording every step sequence; later evaluations replay them.
+    pub fn freeze_steps(&mut self, x: &[f64]) -> Result<(), EvalError> {
+        self.frozen = None;
+        self.recording = true;
+        let mut g = vec![0.0; self.plan.rows.len()];
+        let result = self.evaluate(x, &mut g, None, &mut Sink::Discard, false);
+        self.recording = false;
+        result?;
+        self.frozen = Some(self.recorded.clone());
+        Ok(())
+    }
+
+    pub fn unfreeze_steps(&mut self) {
+        self.frozen = None;
+    }
+
+    /// The node states of group `gi`'s trajectory at its output times, integrating with the
+    /// current settings (states only): (τ, state) pairs, for reports.
+    pub fn trajectory(&mut self, x: &[f64], plan_index: usize, per_interval: usize) -> Result<Vec<(f64, Vec<f64>, Vec<f64>)>, EvalError> {
+        let mut out = Vec::new();
+        let group_ids: Vec<usize> = (0..self.plan.groups.len()).filter(|&g| self.plan.groups[g].plan == plan_index).collect();
+        for gi in group_ids {
+            let group = self.plan.groups[gi].clone();
+            let p = &self.plan.phases[plan_index];
+            let n = p.n_states + p.n_quadratures;
+            let nx = p.n_states;
+            let params: Vec<f64> = group.params.iter().map(|a| a.eval(x)).collect();
+            let mut state = vec![0.0; n];
+            state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
+            let controls = |sub: &super::plan::Sub, tau: f64, params: &[f64]| -> Vec<f64> {
+                sub.laws.iter().map(|l| l.eval(tau, &params[..p.n_q]).0).collect()
+            };
+            if group.terminal {
+                out.push((1.0, state[..nx].to_vec(), controls(&group.subs[0], 1.0, &params)));
+                continue;
+            }
+            for sub in &group.subs {
+                let times: Vec<f64> = (1..=per_interval.max(1)).map(|k| sub.tau_a + (sub.tau_b - sub.tau_a) * k as f64 / per_interval.max(1) as f64).collect();
+                out.push((sub.tau_a, state[..nx].to_vec(), controls(sub, sub.tau_a, &params)));
+                let w = &mut self.work[plan_index];
+                w.rhs.set_controls(&sub.laws);
+                let request = IntervalRequest {
+                    t_start: sub.tau_a,
+                    t_end: sub.tau_b,
+                    x_start: &state,
+                    params: &params,
+                    forced_step_ends: &[],
+                    output_times: &times[..times.len() - 1],
+                    sensitivities: SensitivityMode::StatesOnly,
+                };
+                w.integrator
+                    .integrate(&mut w.rhs, &request, &mut w.output)
+                    .map_err(|e| integrate_error(&self.plan, &group, x, e))?;
+                for (k, &tau) in times[..times.len() - 1].iter().enumerate() {
+                    if let Some(s) = w.output.output_state(k) {
+                        out.push((tau, s[..nx].to_vec(), controls(sub, tau, &params)));
+                    }
+                }
+                state.copy_from_slice(w.output.x_end());
+            }
+        }
+        Ok(out)
+    }
+
+    fn emit_structure(&mut self, entries: &mut Vec<(usize, usize)>) {
+        let mut sink = Sink::Structure(entries);
+        for gi in 0..self.plan.groups.len() {
+            let g = &self.plan.groups[gi];
+            let p = &self.plan.phases[g.plan];
+            let n_l = p.n_states + g.params.len();
+            let mut emit = |row: usize| {
+                for l in 0..n_l {
+                    for (v, _) in local_map(g, p.n_states, l) {
+                        sink.push(row, v, 0.0);
+                    }
+                }
+            };
+            if let Some(r) = g.continuity_row {
+                for i in 0..p.n_states {
+                    emit(r + i);
+                }
+            }
+            for &r in &g.quadrature_rows {
+                emit(r);
+            }
+            for pt in &g.points {
+                for &(_, r) in &pt.rows {
+                    emit(r);
+                }
+            }
+        }
+        let m = &self.plan.mission;
+        for &(_, row, _) in &m.rows {
+            for a in &m.input_affine {
+                for &(v, _) in &a.terms {
+                    sink.push(row, v, 0.0);
+                }
+            }
+        }
+        for (row, terms) in self.plan.rows.linear.iter().enumerate() {
+            for &(v, _) in terms {
+                sink.push(row, v, 0.0);
+            }
+        }
+    }
+
+    /// Values into `g`, the objective returned; with `derivatives`, the gradient and Jacobian
+    /// values through `sink` (which must then be `Sink::Values`).
+    fn evaluate(
+        &mut self,
+        x: &[f64],
+        g: &mut [f64],
+        mut grad: Option<&mut [f64]>,
+        sink: &mut Sink,
+        derivatives: bool,
+    ) -> Result<f64, EvalError> {
+        if let Some(v) = x.iter().position(|v| !v.is_finite()) {
+            return Err(EvalError {
+                message: format!("variable {} ({}) is not finite", v, self.plan.vars.labels[v].name),
+                span: self.plan.vars.labels[v].span,
+            });
+        }
+        for (row, value) in g.iter_mut().enumerate() {
+            *value = self.plan.rows.constant[row];
+        }
+        if let Some(grad) = grad.as_deref_mut() {
+            grad.fill(0.0);
+        }
+        let mode = if derivatives {
+            SensitivityMode::WithSensitivities
+        } else {
+            SensitivityMode::StatesOnly
+        };
+        for gi in 0..self.plan.groups.len() {
+            self.evaluate_group(gi, x, g, sink, mode)?;
+        }
+        // Mission tape.
+        let m = &self.plan.mission;
+        for (z, a) in self.mission_inputs.iter_mut().zip(&m.input_affine) {
+            *z = a.eval(x);
+        }
+        let n_in = self.mission_inputs.len();
+        if derivatives {
+            m.tape
+                .jacobian(&mut self.mission_ws, &self.mission_inputs, &mut self.mission_values, &mut self.mission_jacobian)
+                .map_err(EvalError::from)?;
+        } else {
+            m.tape
+                .eval(&mut self.mission_ws, &self.mission_inputs, &mut self.mission_values)
+                .map_err(EvalError::from)?;
+        }
+        for &(k, row, w) in &m.rows {
+            g[row] += w * self.mission_values[k];
+            if derivatives {
+                for (l, a) in m.input_affine.iter().enumerate() {
+                    let d = w * self.mission_jacobian[k * n_in + l];
+                    for &(v, wt) in &a.terms {
+                        sink.push(row, v, d * wt);
+                    }
+                }
+            }
+        }
+        let mut f = 0.0;
+        if let Some((k, sign)) = m.objective {
+            f = sign * self.mission_values[k];
+            if let (true, Some(grad)) = (derivatives, grad.as_deref_mut()) {
+                for (l, a) in m.input_affine.iter().enumerate() {
+                    let d = sign * self.mission_jacobian[k * n_in + l];
+                    for &(v, wt) in &a.terms {
+                        grad[v] += d * wt;
+                    }
+                }
+            }
+        }
+        for (row, terms) in self.plan.rows.linear.iter().enumerate() {
+            for &(v, w) in terms {
+                g[row] += w * x[v];
+                if derivatives {
+                    sink.push(row, v, w);
+                }
+            }
+        }
+        if let Some(row) = g.iter().position(|v| !v.is_finite()) {
+            let label = &self.plan.rows.labels[row];
+            return Err(EvalError {
+                message: format!("constraint `{}` of phase `{}` is not finite", label.name, label.phase),
+                span: label.span,
+            });
+        }
+        Ok(f)
+    }
+
+    fn evaluate_group(
+        &mut self,
+        gi: usize,
+        x: &[f64],
+        g: &mut [f64],
+        sink: &mut Sink,
+        mode: SensitivityMode,
+    ) -> Result<(), EvalError> {
+        let derivatives = mode == SensitivityMode::WithSensitivities;
+        let group = &self.plan.groups[gi];
+        let p = &self.plan.phases[group.plan];
+        let w = &mut self.work[group.plan];
+        let nx = p.n_states;
+        let n = nx + p.n_quadratures;
+        let np = group.params.len();
+        let n_l = nx + np;
+        let params: Vec<f64> = group.params.iter().map(|a| a.eval(x)).collect();
+        let mut state = vec![0.0; n];
+        state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
+        // acc = d state / d L, n x n_l column-major.
+        let mut acc = vec![0.0; n * n_l];
+        for i in 0..nx {
+            acc[i + i * n] = 1.0;
+        }
+        // Point evaluations need the state (and its derivative) where they sit.
+        let mut point_states: Vec<Option<(Vec<f64>, Vec<f64>)>> = vec![None; group.points.len()];
+        if !group.terminal {
+            for (s, sub) in group.subs.iter().enumerate() {
+                w.rhs.set_controls(&sub.laws);
+                let request = IntervalRequest {
+                    t_start: sub.tau_a,
+                    t_end: sub.tau_b,
+                    x_start: &state,
+                    params: &params,
+                    forced_step_ends: &[],
+                    output_times: &sub.outputs,
+                    sensitivities: mode,
+                };
+                let result = match &self.frozen {
+                    Some(frozen) => w.integrator.integrate_frozen(&mut w.rhs, &request, &frozen[gi][s], &mut w.output),
+                    None => w.integrator.integrate(&mut w.rhs, &request, &mut w.output),
+                };
+                self.integrations += 1;
+                result.map_err(|e| integrate_error(&self.plan, group, x, e))?;
+                if self.recording {
+                    self.recorded[gi][s] = w.output.steps.clone();
+                }
+                let chain = |sx: &[f64], sp: &[f64], acc: &[f64]| -> Vec<f64> {
+                    let mut out = vec![0.0; n * n_l];
+                    for col in 0..n_l {
+                        for k in 0..n {
+                            let a = acc[k + col * n];
+                            if a != 0.0 {
+                                for i in 0..n {
+                                    out[i + col * n] += sx[i + k * n] * a;
+                                }
+                            }
+                        }
+                    }
+                    for c in 0..np {
+                        for i in 0..n {
+                            out[i + (nx + c) * n] += sp[i + c * n];
+                        }
+                    }
+                    out
+                };
+                for k in 0..sub.outputs.len() {
+                    let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k))) else {
+                        continue;
+                    };
+                    let xs = w.output.output_state(k).map(<[f64]>::to_vec).unwrap_or_default();
+                    let d = if derivatives {
+                        match (w.output.output_s_x(k), w.output.output_s_p(k)) {
+                            (Some(sx), Some(sp)) => chain(sx, sp, &acc),
+                            _ => vec![0.0; n * n_l],
+                        }
+                    } else {
+                        Vec::new()
+                    };
+                    point_states[pi] = Some((xs, d));
+                }
+                if derivatives {
+                    if let (Some(sx), Some(sp)) = (w.output.s_x_end(), w.output.s_p_end()) {
+                        acc = chain(sx, sp, &acc);
+                    }
+                }
+                state.copy_from_slice(w.output.x_end());
+            }
+            let r = group.continuity_row.unwrap_or(0);
+            for i in 0..nx {
+                g[r + i] += state[i];
+                if derivatives {
+                    emit_row(group, nx, r + i, |l| acc[i + l * n], sink);
+                }
+            }
+            for (k, &row) in group.quadrature_rows.iter().enumerate() {
+                g[row] -= state[nx + k];
+                if derivatives {
+                    emit_row(group, nx, row, |l| -acc[nx + k + l * n], sink);
+                }
+            }
+        }
+        // Path and node-bound points.
+        if let (Some(tape), Some(ws)) = (&p.point_tape, w.point_ws.as_mut()) {
+            let nu = p.n_controls;
+            let n_z = tape.n_inputs();
+            let n_out = tape.n_outputs();
+            let start: Vec<f64> = x[group.x_var..group.x_var + nx].to_vec();
+            for (pi, pt) in group.points.iter().enumerate() {
+                let (xs, dxs): (&[f64], Option<&[f64]>) = match (&pt.source, &point_states[pi]) {
+                    (None, _) => (&start, None),
+                    (Some(_), Some((xs, d))) => (xs, Some(d)),
+                    (Some(_), None) => continue,
+                };
+                let laws = &group.subs[pt.sub].laws;
+                let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
+                w.point_inputs[0] = t0 + pt.tau * dur;
+                w.point_inputs[1..1 + nx].copy_from_slice(&xs[..nx]);
+                for (c, law) in laws.iter().enumerate() {
+                    w.point_inputs[1 + nx + c] = law.eval(pt.tau, &params[..p.n_q]).0;
+                }
+                w.point_inputs[1 + nx + nu..].copy_from_slice(&params[p.n_q + 2..]);
+                if derivatives {
+                    tape.jacobian(ws, &w.point_inputs, &mut w.point_values, &mut w.point_jacobian)
+                        .map_err(|e| point_error(&self.plan, group, e))?;
+                } else {
+                    tape.eval(ws, &w.point_inputs, &mut w.point_values)
+                        .map_err(|e| point_error(&self.plan, group, e))?;
+                }
+                for &(out, row) in &pt.rows {
+                    g[row] += w.point_values[out];
+                    if !derivatives {
+                        continue;
+                    }
+                    let jrow = &w.point_jacobian[out * n_z..(out + 1) * n_z];
+                    let mut local = vec![0.0; n_l];
+                    // t = t0 + tau T
+                    local[nx + p.n_q] += jrow[0];
+                    local[nx + p.n_q + 1] += jrow[0] * pt.tau;
+                    for i in 0..nx {
+                        let a = jrow[1 + i];
+                        if a == 0.0 {
+                            continue;
+                        }
+                        match dxs {
+                            None => local[i] += a,
+                            Some(d) => {
+                                for (l, value) in local.iter_mut().enumerate() {
+                                    *value += a * d[i + l * n];
+                                }
+                            }
+                        }
+                    }
+                    for (c, law) in laws.iter().enumerate() {
+                        let (_, weights, count) = law.eval(pt.tau, &params[..p.n_q]);
+                        for &(slot, wt) in &weights[..count] {
+                            local[nx + slot] += jrow[1 + nx + c] * wt;
+                        }
+                    }
+                    for k in 0..(n_z - 1 - nx - nu) {
+                        local[nx + p.n_q + 2 + k] += jrow[1 + nx + nu + k];
+                    }
+                    emit_row(group, nx, row, |l| local[l], sink);
+                }
+            }
+            let _ = n_out;
+        }
+        Ok(())
+    }
+
+    /// The value of every mission-tape output at `x` (objective and constraint values).
+    pub fn n_groups(&self) -> usize {
+        self.plan.groups.len()
+    }
+}
+
+fn rhs_params(rhs: &PhaseRhs) -> usize {
+    use crate::integrate::OdeRhs;
+    rhs.n_params()
+}
+
+/// The variables local column `l` of a group stands for, with weights.
+fn local_map(g: &Group, nx: usize, l: usize) -> Vec<(usize, f64)> {
+    if l < nx {
+        vec![(g.x_var + l, 1.0)]
+    } else {
+        g.params[l - nx].terms.clone()
+    }
+}
+
+fn emit_row(g: &Group, nx: usize, row: usize, local: impl Fn(usize) -> f64, sink: &mut Sink) {
+    let n_l = nx + g.params.len();
+    for l in 0..n_l {
+        let d = local(l);
+        if l < nx {
+            sink.push(row, g.x_var + l, d);
+        } else {
+            for &(v, w) in &g.params[l - nx].terms {
+                sink.push(row, v, d * w);
+            }
+        }
+    }
+}
+
+fn integrate_error(plan: &Plan, group: &Group, x: &[f64], e: IntegrateError) -> EvalError {
+    let p = &plan.phases[group.plan];
+    let t = e
+        .time()
+        .map(|tau| p.t0.eval(x) + tau * p.duration.eval(x));
+    let at = t.map_or(String::new(), |t| format!(" at t = {t:.6} s"));
+    EvalError {
+        message: format!("phase `{}`, shooting interval {}{at}: {e}", p.name, group.node),
+        span: e.span(),
+    }
+}
+
+fn point_error(plan: &Plan, group: &Group, e: crate::tape::EvalError) -> EvalError {
+    let p = &plan.phases[group.plan];
+    EvalError {
+        message: format!("phase `{}`, node {}: {}", p.name, group.node, e.message),
+        span: e.span,
+    }
+}
+
+impl Nlp for Shooting {
+    fn n_vars(&self) -> usize {
+        self.plan.vars.len()
+    }
+
+    fn n_cons(&self) -> usize {
+        self.plan.rows.len()
+    }
+
+    fn var_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.plan.vars.lower, &self.plan.vars.upper)
+    }
+
+    fn con_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.plan.rows.lower, &self.plan.rows.upper)
+    }
+
+    fn initial_point(&self) -> Vec<f64> {
+        self.x0.clone()
+    }
+
+    fn eval_functions(&mut self, x: &[f64], g: &mut [f64]) -> Result<f64, EvalError> {
+        self.evaluate(x, g, None, &mut Sink::Discard, false)
+    }
+
+    fn eval_derivatives(&mut self, x: &[f64], grad_f: &mut [f64], jac_values: &mut [f64]) -> Result<(), EvalError> {
+        jac_values.fill(0.0);
+        let mut g = vec![0.0; self.plan.rows.len()];
+        let positions = std::mem::take(&mut self.positions);
+        let result = {
+            let mut sink = Sink::Values {
+                values: jac_values,
+                positions: &positions,
+                next: 0,
+            };
+            self.evaluate(x, &mut g, Some(grad_f), &mut sink, true)
+        };
+        self.positions = positions;
+        result.map(|_| ())
+    }
+
+    fn jacobian_pattern(&self) -> &CscPattern {
+        &self.pattern
+    }
+
+    fn hessian_blocks(&self) -> Vec<Range<usize>> {
+        if self.plan.separable {
+            let mut blocks = self.plan.vars.blocks.clone();
+            if blocks.last().map_or(0, |b| b.end) < self.plan.vars.len() {
+                blocks.push(blocks.last().map_or(0, |b| b.end)..self.plan.vars.len());
+            }
+            blocks
+        } else {
+            vec![0..self.plan.vars.len()]
+        }
+    }
+
+    fn var_nominal(&self) -> Vec<f64> {
+        self.plan.vars.nominal.clone()
+    }
+
+    fn con_nominal(&self) -> Vec<Option<f64>> {
+        self.plan.rows.nominal.clone()
+    }
+
+    fn var_labels(&self) -> Vec<RowLabel> {
+        self.plan.vars.labels.clone()
+    }
+
+    fn con_labels(&self) -> Vec<RowLabel> {
+        self.plan.rows.labels.clone()
+    }
+}
+
+/// Keeps `Affine` in this module's vocabulary for callers that evaluate plan quantities.
+pub fn eval_affine(a: &Affine, x: &[f64]) -> f64 {
+    a.eval(x)
+}
