@@ -1,19 +1,36 @@
 //! Lowering: typed IR expressions into the tape's expression graph (functions inlined, lets
-//! shared, constants folded by the graph), one tape per model function.
+//! shared, constants folded by the graph). Three kinds of tape, each with its input layout:
 //!
-//! A model's right-hand side becomes a tape with the inputs, in this order,
-//! `[t, states..., controls..., model args..., mission params...]` (see [`ModelInputs`]) and one
-//! output per state derivative. Model arguments are inputs because a phase may bind them to
-//! expressions of `t` and the parameters; the transcription evaluates those and passes them.
+//! * the model tape (`lower_model_rhs`): a model's right-hand side over
+//!   `[t, states..., controls..., model args..., mission params...]` ([`ModelInputs`]);
+//! * phase point tapes (`lower_phase_functions`): any functions of one point of one phase over
+//!   `[t, states..., controls..., mission params...]` ([`PointInputs`]), the phase's model
+//!   arguments inlined (right-hand side and integrands, path constraints, node bounds,
+//!   guesses);
+//! * the mission tape (`lower_mission`): the expressions evaluated at phase end points or
+//!   across phases, over inputs created on first use ([`MissionInput`]).
 //!
-//! This module reads the IR and writes the graph; it knows nothing of syntax, and it does not
-//! evaluate anything itself. Errors (E10xx) are diagnostics on the expression's span.
+//! `constraint_function` turns a constraint into an expression with constant bounds.
+//!
+//! Files: `context.rs` (the expression lowering at a place, shared by all tapes), `model.rs`,
+//! `point.rs`, `mission.rs` (the entry points), `constraint.rs`, `same.rs` (structural
+//! equality). This module reads the IR and writes the graph; it knows nothing of syntax, and
+//! it evaluates nothing itself. Errors (E10xx) are diagnostics on the expression's span.
 
-use crate::builtins::BuiltinLibrary;
-use crate::diag::{Diagnostic, Span};
-use crate::ir::{self, ExprKind, Local, ModelId, Program};
-use crate::tape::{self, Graph, NodeId, Table};
-use std::collections::HashMap;
+mod constraint;
+mod context;
+mod mission;
+mod model;
+mod point;
+mod same;
+
+pub use constraint::{constraint_function, ConstraintFunction};
+pub use mission::lower_mission;
+pub use model::lower_model_rhs;
+pub use point::lower_phase_functions;
+
+use crate::ir::{self, ParamId, PhaseId};
+use crate::tape::Tape;
 
 /// Where each kind of input sits in a model tape's input vector.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,400 +65,86 @@ impl ModelInputs {
     }
 }
 
-/// The right-hand side `der x = f(t, x, u, args, params)` of `model` as a tape, with its input
-/// layout. Outputs are named `der_<state>`.
-pub fn lower_model_rhs(
-    program: &Program,
-    model_id: ModelId,
-    library: &BuiltinLibrary,
-) -> Result<(tape::Tape, ModelInputs), Diagnostic> {
-    let model = program.models.get(model_id).ok_or_else(|| {
-        Diagnostic::error("E1001", format!("model index {model_id} does not exist"))
-    })?;
-    let layout = ModelInputs {
-        n_states: model.states.len(),
-        n_controls: model.controls.len(),
-        n_args: model.args.len(),
-        n_params: program.params.len(),
-    };
-    let mut graph = Graph::new(layout.len());
-    graph.named_input(layout.time(), "t");
-    for (i, s) in model.states.iter().enumerate() {
-        graph.named_input(layout.state(i), &s.name);
-    }
-    for (i, c) in model.controls.iter().enumerate() {
-        graph.named_input(layout.control(i), &c.name);
-    }
-    for (i, a) in model.args.iter().enumerate() {
-        graph.named_input(layout.arg(i), &a.name);
-    }
-    for (i, p) in program.params.iter().enumerate() {
-        graph.named_input(layout.param(i), &p.name);
-    }
-    let mut lowering = Lowering {
-        program,
-        model,
-        layout,
-        graph,
-        model_lets: vec![None; model.lets.len()],
-        tables: HashMap::new(),
-        library,
-        builtins: HashMap::new(),
-    };
-    let mut outputs = Vec::with_capacity(model.ders.len());
-    for der in &model.ders {
-        outputs.push(lowering.expr(der, &mut None)?);
-    }
-    let names: Vec<String> = model
-        .states
-        .iter()
-        .map(|s| format!("der_{}", s.name))
-        .collect();
-    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let tape = tape::compile(&lowering.graph, &outputs)
-        .map_err(|e| Diagnostic::error("E1002", format!("internal lowering error: {e}")))?
-        .with_output_names(&name_refs);
-    Ok((tape, layout))
+/// Inputs of a phase point tape: `[t, states..., controls..., mission params...]` (model
+/// arguments are inlined from the phase's argument expressions, which may use `t` and the
+/// parameters).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PointInputs {
+    pub n_states: usize,
+    pub n_controls: usize,
+    pub n_params: usize,
 }
 
-/// The scope of one inlined function call: its arguments and its lets (lowered on first use).
-struct FnScope {
-    function: usize,
-    params: Vec<NodeId>,
-    lets: Vec<Option<NodeId>>,
+impl PointInputs {
+    pub fn time(&self) -> usize {
+        0
+    }
+    pub fn state(&self, i: usize) -> usize {
+        1 + i
+    }
+    pub fn control(&self, i: usize) -> usize {
+        1 + self.n_states + i
+    }
+    pub fn param(&self, k: usize) -> usize {
+        1 + self.n_states + self.n_controls + k
+    }
+    pub fn len(&self) -> usize {
+        1 + self.n_states + self.n_controls + self.n_params
+    }
+    pub fn is_empty(&self) -> bool {
+        false
+    }
 }
 
-struct Lowering<'a> {
-    program: &'a Program,
-    model: &'a ir::Model,
-    layout: ModelInputs,
-    graph: Graph,
-    model_lets: Vec<Option<NodeId>>,
-    tables: HashMap<usize, tape::TableId>,
-    library: &'a BuiltinLibrary,
-    /// Each Rust builtin is registered in the graph once, on first use.
-    builtins: HashMap<&'static str, tape::BuiltinId>,
+/// One input of the mission tape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MissionInput {
+    Param(ParamId),
+    /// Absolute time at normalised time tau of a phase (tau 0.0 = start, 1.0 = end, else an
+    /// `at tau` event).
+    Time {
+        phase: PhaseId,
+        tau: f64,
+    },
+    State {
+        phase: PhaseId,
+        tau: f64,
+        index: usize,
+    },
+    Control {
+        phase: PhaseId,
+        tau: f64,
+        index: usize,
+    },
+    Duration(PhaseId),
+    /// The integral over the phase of `MissionTape::integrands[integrand].1`.
+    Integral {
+        phase: PhaseId,
+        integrand: usize,
+    },
 }
 
-fn unsupported(span: Span, what: &str) -> Diagnostic {
-    Diagnostic::error(
-        "E1003",
-        format!("{what} cannot be used in a model's dynamics"),
-    )
-    .with_primary(span, "not available here")
+/// One output of the mission tape. `at` gives the context of plain names (states, controls,
+/// lets, model arguments, `t`): phase `at.0` at normalised time `at.1`. Use the event's tau
+/// for event constraints, `(predecessor, 1.0)` for a jump's value (the checker resolves it in
+/// the predecessor's model), `(phase, 0.0)` for an `initial { x = v }` value, and `None` for
+/// the objective, mission constraints and outputs (they only name phase values: `P.end.x`).
+#[derive(Clone, Debug)]
+pub struct MissionItem<'a> {
+    pub expr: &'a ir::Expr,
+    pub at: Option<(PhaseId, f64)>,
+    pub name: String,
 }
 
-impl Lowering<'_> {
-    fn expr(&mut self, e: &ir::Expr, scope: &mut Option<FnScope>) -> Result<NodeId, Diagnostic> {
-        let node = match &e.kind {
-            ExprKind::Number(v) => self.graph.constant(*v),
-            ExprKind::Const(id) => {
-                let c = self
-                    .program
-                    .consts
-                    .get(*id)
-                    .ok_or_else(|| unsupported(e.span, "an unknown constant"))?;
-                self.graph.constant(c.value)
-            }
-            ExprKind::Param(id) => self.graph.input(self.layout.param(*id)),
-            ExprKind::Time => self.graph.input(self.layout.time()),
-            ExprKind::Local(local) => self.local(*local, e.span, scope)?,
-            ExprKind::Unary(op, a) => {
-                let a = self.expr(a, scope)?;
-                self.graph.set_span(Some(e.span));
-                match op {
-                    ir::UnaryOp::Neg => self.graph.neg(a),
-                    ir::UnaryOp::Not => self.graph.not(a),
-                }
-            }
-            ExprKind::Sum(terms) | ExprKind::Product(terms) => {
-                let is_sum = matches!(e.kind, ExprKind::Sum(_));
-                let mut acc: Option<NodeId> = None;
-                for (inverted, term) in terms {
-                    let t = self.expr(term, scope)?;
-                    self.graph.set_span(Some(e.span));
-                    acc = Some(match (acc, is_sum, *inverted) {
-                        (None, true, false) | (None, false, false) => t,
-                        (None, true, true) => self.graph.neg(t),
-                        (None, false, true) => {
-                            let one = self.graph.constant(1.0);
-                            self.graph.div(one, t)
-                        }
-                        (Some(a), true, false) => self.graph.add(a, t),
-                        (Some(a), true, true) => self.graph.sub(a, t),
-                        (Some(a), false, false) => self.graph.mul(a, t),
-                        (Some(a), false, true) => self.graph.div(a, t),
-                    });
-                }
-                match acc {
-                    Some(node) => node,
-                    None => self.graph.constant(if is_sum { 0.0 } else { 1.0 }),
-                }
-            }
-            ExprKind::Pow(a, b) => {
-                let base = self.expr(a, scope)?;
-                let exponent = self.expr(b, scope)?;
-                self.graph.set_span(Some(e.span));
-                // powf with a constant integer exponent becomes powi in the graph.
-                self.graph.powf(base, exponent)
-            }
-            ExprKind::Compare(op, a, b) => {
-                let (a, b) = (self.expr(a, scope)?, self.expr(b, scope)?);
-                self.graph.set_span(Some(e.span));
-                match op {
-                    ir::CmpOp::Eq => self.graph.eq(a, b),
-                    ir::CmpOp::Ne => self.graph.ne(a, b),
-                    ir::CmpOp::Lt => self.graph.lt(a, b),
-                    ir::CmpOp::Le => self.graph.le(a, b),
-                    ir::CmpOp::Gt => self.graph.gt(a, b),
-                    ir::CmpOp::Ge => self.graph.ge(a, b),
-                }
-            }
-            ExprKind::Logic(op, items) => {
-                let mut acc: Option<NodeId> = None;
-                for item in items {
-                    let x = self.expr(item, scope)?;
-                    self.graph.set_span(Some(e.span));
-                    acc = Some(match (acc, op) {
-                        (None, _) => x,
-                        (Some(a), ir::LogicOp::And) => self.graph.and(a, x),
-                        (Some(a), ir::LogicOp::Or) => self.graph.or(a, x),
-                    });
-                }
-                acc.ok_or_else(|| unsupported(e.span, "an empty condition"))?
-            }
-            ExprKind::If(c, a, b) => {
-                let (c, a, b) = (
-                    self.expr(c, scope)?,
-                    self.expr(a, scope)?,
-                    self.expr(b, scope)?,
-                );
-                self.graph.set_span(Some(e.span));
-                self.graph.select(c, a, b)
-            }
-            ExprKind::Call(fn_id, args) => {
-                let function = self
-                    .program
-                    .functions
-                    .get(*fn_id)
-                    .ok_or_else(|| unsupported(e.span, "an unknown function"))?;
-                let mut params = Vec::with_capacity(args.len());
-                for a in args {
-                    params.push(self.expr(a, scope)?);
-                }
-                let mut inner = Some(FnScope {
-                    function: *fn_id,
-                    params,
-                    lets: vec![None; function.lets.len()],
-                });
-                self.expr(&function.body, &mut inner)?
-            }
-            ExprKind::Builtin(b, args) => {
-                let mut x = Vec::with_capacity(args.len());
-                for a in args {
-                    x.push(self.expr(a, scope)?);
-                }
-                self.graph.set_span(Some(e.span));
-                self.builtin(*b, &x, e.span)?
-            }
-            ExprKind::Table(id, args) => {
-                let mut x = Vec::with_capacity(args.len());
-                for a in args {
-                    x.push(self.expr(a, scope)?);
-                }
-                let table = self.table(*id, e.span)?;
-                self.graph.set_span(Some(e.span));
-                self.graph.lookup(table, &x).map_err(|err| {
-                    Diagnostic::error("E1004", format!("table call: {err}"))
-                        .with_primary(e.span, "here")
-                })?
-            }
-            _ => return Err(unsupported(e.span, "a phase-level quantity")),
-        };
-        Ok(node)
-    }
-
-    fn local(
-        &mut self,
-        local: Local,
-        span: Span,
-        scope: &mut Option<FnScope>,
-    ) -> Result<NodeId, Diagnostic> {
-        Ok(match local {
-            Local::State(i) => self.graph.input(self.layout.state(i)),
-            Local::Control(i) => self.graph.input(self.layout.control(i)),
-            Local::Arg(i) => self.graph.input(self.layout.arg(i)),
-            Local::ModelLet(i) => {
-                if let Some(node) = self.model_lets.get(i).copied().flatten() {
-                    return Ok(node);
-                }
-                let value = &self
-                    .model
-                    .lets
-                    .get(i)
-                    .ok_or_else(|| unsupported(span, "an unknown let"))?
-                    .value;
-                let node = self.expr(value, &mut None)?;
-                self.model_lets[i] = Some(node);
-                node
-            }
-            Local::FnParam(i) => scope
-                .as_ref()
-                .and_then(|s| s.params.get(i).copied())
-                .ok_or_else(|| unsupported(span, "a function parameter outside its function"))?,
-            Local::FnLet(i) => {
-                let Some(s) = scope.as_ref() else {
-                    return Err(unsupported(span, "a function let outside its function"));
-                };
-                if let Some(node) = s.lets.get(i).copied().flatten() {
-                    return Ok(node);
-                }
-                let function = s.function;
-                let value = &self
-                    .program
-                    .functions
-                    .get(function)
-                    .and_then(|f| f.lets.get(i))
-                    .ok_or_else(|| unsupported(span, "an unknown function let"))?
-                    .value;
-                let node = self.expr(value, scope)?;
-                if let Some(s) = scope.as_mut() {
-                    s.lets[i] = Some(node);
-                }
-                node
-            }
-        })
-    }
-
-    fn builtin(&mut self, b: ir::Builtin, x: &[NodeId], span: Span) -> Result<NodeId, Diagnostic> {
-        use ir::Builtin as B;
-        let arity = |n: usize| -> Result<(), Diagnostic> {
-            if x.len() == n {
-                Ok(())
-            } else {
-                Err(
-                    Diagnostic::error("E1005", format!("`{}` takes {n} arguments", b.name()))
-                        .with_primary(span, "here"),
-                )
-            }
-        };
-        let g = &mut self.graph;
-        Ok(match b {
-            B::Sqrt
-            | B::Exp
-            | B::Log
-            | B::Sin
-            | B::Cos
-            | B::Tan
-            | B::Asin
-            | B::Acos
-            | B::Atan
-            | B::Abs => {
-                arity(1)?;
-                match b {
-                    B::Sqrt => g.sqrt(x[0]),
-                    B::Exp => g.exp(x[0]),
-                    B::Log => g.log(x[0]),
-                    B::Sin => g.sin(x[0]),
-                    B::Cos => g.cos(x[0]),
-                    B::Tan => g.tan(x[0]),
-                    B::Asin => g.asin(x[0]),
-                    B::Acos => g.acos(x[0]),
-                    B::Atan => g.atan(x[0]),
-                    _ => g.abs(x[0]),
-                }
-            }
-            B::Atan2 | B::Hypot | B::Min | B::Max | B::SmoothAbs => {
-                arity(2)?;
-                match b {
-                    B::Atan2 => g.atan2(x[0], x[1]),
-                    B::Hypot => g.hypot(x[0], x[1]),
-                    B::Min => g.min(x[0], x[1]),
-                    B::Max => g.max(x[0], x[1]),
-                    _ => g.smooth_abs(x[0], x[1]),
-                }
-            }
-            B::SmoothMax | B::SmoothMin => {
-                arity(3)?;
-                if b == B::SmoothMax {
-                    g.smooth_max(x[0], x[1], x[2])
-                } else {
-                    g.smooth_min(x[0], x[1], x[2])
-                }
-            }
-            B::Us76Density
-            | B::Us76Pressure
-            | B::Us76Temperature
-            | B::Us76SoundSpeed
-            | B::CoastDistance => {
-                let name = b.name();
-                let id = match self.builtins.get(name) {
-                    Some(&id) => id,
-                    None => {
-                        let function = self.library.get(name).ok_or_else(|| {
-                            Diagnostic::error(
-                                "E1006",
-                                format!("`{name}` is not available: its data could not be loaded"),
-                            )
-                            .with_primary(span, "this builtin")
-                            .with_note("coast_distance needs the field stdlib/data/coast_field.bin")
-                        })?;
-                        arity(function.n_args())?;
-                        let id = self.graph.add_builtin(function);
-                        self.builtins.insert(name, id);
-                        id
-                    }
-                };
-                self.graph.call(id, x).map_err(|e| {
-                    Diagnostic::error("E1002", format!("internal lowering error: {e}"))
-                        .with_primary(span, "in this call")
-                })?
-            }
-        })
-    }
-
-    fn table(&mut self, id: usize, span: Span) -> Result<tape::TableId, Diagnostic> {
-        if let Some(&t) = self.tables.get(&id) {
-            return Ok(t);
-        }
-        let t = self
-            .program
-            .tables
-            .get(id)
-            .ok_or_else(|| unsupported(span, "an unknown table"))?;
-        let interpolation = match t.method {
-            ir::Interpolation::Linear => tape::Interpolation::Linear,
-            ir::Interpolation::Pchip => tape::Interpolation::Pchip,
-            ir::Interpolation::Spline => tape::Interpolation::Spline,
-        };
-        let outside = match t.outside {
-            ir::Outside::Clamp => tape::Outside::Clamp,
-            ir::Outside::Extrapolate => tape::Outside::Extrapolate,
-            ir::Outside::Strict => tape::Outside::Strict,
-        };
-        let built = match t.axes.as_slice() {
-            [x] => Table::new_1d(
-                &t.name,
-                x.values.clone(),
-                t.values.clone(),
-                interpolation,
-                outside,
-            ),
-            [x, y] => Table::new_2d(
-                &t.name,
-                x.values.clone(),
-                y.values.clone(),
-                t.values.clone(),
-                interpolation,
-                outside,
-            ),
-            _ => return Err(unsupported(t.span, "a table with more than two axes")),
-        }
-        .map_err(|err| {
-            Diagnostic::error("E1007", err.to_string()).with_primary(t.span, "this table")
-        })?;
-        let tid = self.graph.add_table(built);
-        self.tables.insert(id, tid);
-        Ok(tid)
-    }
+/// The mission tape and what its inputs are.
+#[derive(Clone, Debug)]
+pub struct MissionTape {
+    pub tape: Tape,
+    /// Tape input k is `inputs[k]`; only the inputs the items use, in order of first use
+    /// (tau compared exactly).
+    pub inputs: Vec<MissionInput>,
+    /// The integrands of the `P.integral(e)` in the items, in the context of phase P's model
+    /// (lower them with `lower_phase_functions`). Integrals of one phase whose integrands are
+    /// equal up to spans share one entry, which keeps the span of the first.
+    pub integrands: Vec<(PhaseId, ir::Expr)>,
 }
