@@ -16,6 +16,7 @@ pub mod integrate;
 pub mod ir;
 pub mod lower;
 pub mod nlp;
+pub mod solve;
 pub mod sqp;
 pub mod syntax;
 pub mod tape;

@@ -26,6 +26,8 @@ pub struct TranscribeOptions {
     pub separable: bool,
     /// Names of constraints left out (a solve step's `without`).
     pub without: Vec<String>,
+    /// Parameters fixed to a value (SI), e.g. from `--set payload2=2000`.
+    pub fixed_params: Vec<(usize, f64)>,
 }
 
 impl Default for TranscribeOptions {
@@ -33,6 +35,7 @@ impl Default for TranscribeOptions {
         TranscribeOptions {
             separable: true,
             without: Vec::new(),
+            fixed_params: Vec::new(),
         }
     }
 }
@@ -87,7 +90,13 @@ fn nominal_of(bounds: (f64, f64), guess: f64) -> f64 {
     }
 }
 
-fn label(phase: &str, node: Option<usize>, name: String, span: Option<Span>, unit: String) -> RowLabel {
+fn label(
+    phase: &str,
+    node: Option<usize>,
+    name: String,
+    span: Option<Span>,
+    unit: String,
+) -> RowLabel {
     RowLabel {
         phase: phase.to_string(),
         node,
@@ -108,8 +117,14 @@ fn unit_of(dim: ir::Dim) -> String {
 /// A constraint as rows: the expression to lower (moved to `expr - bound` when a bound is not
 /// constant) and constant bounds.
 fn constraint_forms(program: &Program, c: &ir::Constraint) -> Vec<(Expr, f64, f64)> {
-    let lower = c.lower.as_ref().map(|b| (b, eval_const(program, b, &EvalEnv::default())));
-    let upper = c.upper.as_ref().map(|b| (b, eval_const(program, b, &EvalEnv::default())));
+    let lower = c
+        .lower
+        .as_ref()
+        .map(|b| (b, eval_const(program, b, &EvalEnv::default())));
+    let upper = c
+        .upper
+        .as_ref()
+        .map(|b| (b, eval_const(program, b, &EvalEnv::default())));
     let minus = |bound: &Expr| Expr {
         kind: ExprKind::Sum(vec![(false, c.expr.clone()), (true, bound.clone())]),
         dim: c.expr.dim,
@@ -151,6 +166,13 @@ enum Target {
     Objective(f64),
 }
 
+/// A mission-tape item before lowering: expression, context, name and destination.
+type OwnedItem = (Expr, Option<(PhaseId, f64)>, String, Target);
+/// A start-value item: expression, context, name.
+type StartItem<'a> = (&'a Expr, Option<(PhaseId, f64)>, String);
+/// A time specification read off: (fixed value, bounds, guess).
+type TimeValue = (Option<f64>, (f64, f64), Option<f64>);
+
 struct Times {
     t0: Vec<Affine>,
     duration: Vec<Affine>,
@@ -168,8 +190,13 @@ pub fn assemble(
 
     // ---- Globals: parameters, phase times, control knots, integrals (one block) ----------
     let mut param_vars = Vec::new();
-    for p in &program.params {
-        let bounds = bounds_of(program, &p.bounds);
+    for (k, p) in program.params.iter().enumerate() {
+        let fixed = options
+            .fixed_params
+            .iter()
+            .find(|(i, _)| *i == k)
+            .map(|f| f.1);
+        let bounds = fixed.map_or_else(|| bounds_of(program, &p.bounds), |v| (v, v));
         let guess = p
             .guess
             .as_ref()
@@ -190,7 +217,7 @@ pub fn assemble(
     let times = phase_times(program, &order, &mut vars, &mut rows)?;
 
     // ---- The mission tape: events, jumps, non-constant initial values, constraints, cost --
-    let mut owned: Vec<(Expr, Option<(PhaseId, f64)>, String, Target)> = Vec::new();
+    let mut owned: Vec<OwnedItem> = Vec::new();
     for &pid in &order {
         let phase = &program.phases[pid];
         for event in &phase.events {
@@ -206,11 +233,20 @@ pub fn assemble(
                     (format!("at tau = {}", event.tau), None)
                 };
                 for (expr, lo, hi) in constraint_forms(program, c) {
-                    let name = c.name.clone().unwrap_or_else(|| format!("{place} constraint {}", k + 1));
+                    let name = c
+                        .name
+                        .clone()
+                        .unwrap_or_else(|| format!("{place} constraint {}", k + 1));
                     let row = rows.add(
                         (lo, hi),
                         None,
-                        label(&phase.name, node, name.clone(), Some(c.span), unit_of(c.expr.dim)),
+                        label(
+                            &phase.name,
+                            node,
+                            name.clone(),
+                            Some(c.span),
+                            unit_of(c.expr.dim),
+                        ),
                     );
                     owned.push((expr, Some((pid, event.tau)), name, Target::Row(row, 1.0)));
                 }
@@ -222,7 +258,10 @@ pub fn assemble(
             continue;
         }
         for (k, (expr, lo, hi)) in constraint_forms(program, c).into_iter().enumerate() {
-            let name = c.name.clone().unwrap_or_else(|| format!("mission constraint {}", k + 1));
+            let name = c
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("mission constraint {}", k + 1));
             let row = rows.add(
                 (lo, hi),
                 None,
@@ -236,7 +275,12 @@ pub fn assemble(
             ir::Sense::Minimize => 1.0,
             ir::Sense::Maximize => -1.0,
         };
-        owned.push((obj.expr.clone(), None, "objective".into(), Target::Objective(sign)));
+        owned.push((
+            obj.expr.clone(),
+            None,
+            "objective".into(),
+            Target::Objective(sign),
+        ));
     }
     // Links and initial values need node variables; their rows are made below, and their
     // non-constant values are mission items whose rows are patched in then.
@@ -247,14 +291,22 @@ pub fn assemble(
             if eval_const(program, value, &EvalEnv::default()).is_none() {
                 link_items.push((owned.len(), pid, *i));
                 let name = format!("initial {}", program.models[phase.model].states[*i].name);
-                owned.push((value.clone(), Some((pid, 0.0)), name, Target::Row(usize::MAX, -1.0)));
+                owned.push((
+                    value.clone(),
+                    Some((pid, 0.0)),
+                    name,
+                    Target::Row(usize::MAX, -1.0),
+                ));
             }
         }
         if let Some(link) = &phase.link {
             for jump in &link.jumps {
                 link_items.push((owned.len(), pid, jump.state));
                 let weight = if jump.op == JumpOp::Sub { 1.0 } else { -1.0 };
-                let name = format!("jump of {}", program.models[phase.model].states[jump.state].name);
+                let name = format!(
+                    "jump of {}",
+                    program.models[phase.model].states[jump.state].name
+                );
                 owned.push((
                     jump.value.clone(),
                     Some((link.predecessor, 1.0)),
@@ -317,7 +369,9 @@ pub fn assemble(
                         ),
                         "fixed segment in a phase of free duration",
                     )
-                    .with_help("fix the phase's end time, or parametrise the control without `fixed`"));
+                    .with_help(
+                        "fix the phase's end time, or parametrise the control without `fixed`",
+                    ));
                 };
                 let tau = until / d;
                 if !(tau > 0.0 && tau < 1.0) {
@@ -334,7 +388,12 @@ pub fn assemble(
                 fixed.push((tau, value));
             }
             let start = fixed.last().map_or(0.0, |f: &(f64, f64)| f.0);
-            let knots: Vec<f64> = cp.grid.points.iter().map(|s| start + s * (1.0 - start)).collect();
+            let knots: Vec<f64> = cp
+                .grid
+                .points
+                .iter()
+                .map(|s| start + s * (1.0 - start))
+                .collect();
             let kind = match cp.kind {
                 ir::ControlKind::Constant => Kind::Constant,
                 ir::ControlKind::Linear => Kind::Linear,
@@ -347,7 +406,13 @@ pub fn assemble(
                         bounds,
                         default_in(bounds),
                         nominal,
-                        label(&phase.name, Some(k), format!("{} knot {k}", c.name), Some(cp.span), unit_of(c.dim)),
+                        label(
+                            &phase.name,
+                            Some(k),
+                            format!("{} knot {k}", c.name),
+                            Some(cp.span),
+                            unit_of(c.dim),
+                        ),
                     )
                 })
                 .collect();
@@ -363,7 +428,10 @@ pub fn assemble(
         let integrand_ids: Vec<usize> = (0..mission_tape.integrands.len())
             .filter(|&k| mission_tape.integrands[k].0 == pid)
             .collect();
-        let integrands: Vec<&Expr> = integrand_ids.iter().map(|&k| &mission_tape.integrands[k].1).collect();
+        let integrands: Vec<&Expr> = integrand_ids
+            .iter()
+            .map(|&k| &mission_tape.integrands[k].1)
+            .collect();
         let integral_vars = integrands
             .iter()
             .enumerate()
@@ -372,14 +440,24 @@ pub fn assemble(
                     (f64::NEG_INFINITY, f64::INFINITY),
                     0.0,
                     1.0,
-                    label(&phase.name, None, format!("integral {}", k + 1), Some(e.span), String::new()),
+                    label(
+                        &phase.name,
+                        None,
+                        format!("integral {}", k + 1),
+                        Some(e.span),
+                        String::new(),
+                    ),
                 )
             })
             .collect();
         // Tapes over the point layout.
         let mut rhs_exprs: Vec<&Expr> = model.ders.iter().collect();
         rhs_exprs.extend(integrands.iter().copied());
-        let mut rhs_names: Vec<String> = model.states.iter().map(|s| format!("der_{}", s.name)).collect();
+        let mut rhs_names: Vec<String> = model
+            .states
+            .iter()
+            .map(|s| format!("der_{}", s.name))
+            .collect();
         rhs_names.extend((0..integrands.len()).map(|k| format!("integrand_{}", k + 1)));
         let rhs_name_refs: Vec<&str> = rhs_names.iter().map(String::as_str).collect();
         let (rhs_tape, layout) =
@@ -402,10 +480,19 @@ pub fn assemble(
             })
             .collect();
         let control_guessed = (0..model.controls.len())
-            .map(|ci| phase.guesses.iter().any(|g| g.target == ir::GuessTarget::Control(ci)))
+            .map(|ci| {
+                phase
+                    .guesses
+                    .iter()
+                    .any(|g| g.target == ir::GuessTarget::Control(ci))
+            })
             .collect();
         let guess_refs: Vec<&Expr> = guess_exprs.iter().collect();
-        let guess_names: Vec<String> = model.controls.iter().map(|c| format!("guess_{}", c.name)).collect();
+        let guess_names: Vec<String> = model
+            .controls
+            .iter()
+            .map(|c| format!("guess_{}", c.name))
+            .collect();
         let guess_name_refs: Vec<&str> = guess_names.iter().map(String::as_str).collect();
         let (guess_tape, _) =
             lower::lower_phase_functions(program, pid, &guess_refs, &guess_name_refs, library)?;
@@ -456,6 +543,7 @@ pub fn assemble(
     // ---- Shooting blocks, phase by phase ----------------------------------------------------
     let mut loc = Localiser::new(options.separable);
     let mut groups = Vec::new();
+    #[allow(clippy::needless_range_loop)] // phases[plan_index] is mutated inside the loop
     for plan_index in 0..phases.len() {
         let pid = phases[plan_index].phase;
         let phase = &program.phases[pid];
@@ -468,7 +556,10 @@ pub fn assemble(
                 continue;
             }
             for (expr, lo, hi) in constraint_forms(program, c) {
-                let name = c.name.clone().unwrap_or_else(|| format!("path constraint {}", k + 1));
+                let name = c
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("path constraint {}", k + 1));
                 point_rows.push((point_exprs.len(), lo, hi, name, c.span, c.expr.dim, true));
                 point_exprs.push(expr);
             }
@@ -476,7 +567,10 @@ pub fn assemble(
         let n_path = point_exprs.len();
         for (k, c) in phase.node_bounds.iter().enumerate() {
             for (expr, lo, hi) in constraint_forms(program, c) {
-                let name = c.name.clone().unwrap_or_else(|| format!("node bound {}", k + 1));
+                let name = c
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("node bound {}", k + 1));
                 point_rows.push((point_exprs.len(), lo, hi, name, c.span, c.expr.dim, false));
                 point_exprs.push(expr);
             }
@@ -496,11 +590,17 @@ pub fn assemble(
             .map(|k| {
                 let input = p.layout.param(k);
                 tape_uses_input(&p.rhs_tape, input)
-                    || p.point_tape.as_ref().is_some_and(|t| tape_uses_input(t, input))
+                    || p.point_tape
+                        .as_ref()
+                        .is_some_and(|t| tape_uses_input(t, input))
             })
             .collect();
         let n_nodes = p.node_tau.len();
-        let state_bounds: Vec<(f64, f64)> = model.states.iter().map(|s| bounds_of(program, &s.bounds)).collect();
+        let state_bounds: Vec<(f64, f64)> = model
+            .states
+            .iter()
+            .map(|s| bounds_of(program, &s.bounds))
+            .collect();
         let mut initial_const = vec![None; model.states.len()];
         for (i, value) in &phase.initial_fixed {
             initial_const[*i] = eval_const(program, value, &EvalEnv::default());
@@ -510,7 +610,13 @@ pub fn assemble(
                 let row = rows.add(
                     (0.0, 0.0),
                     None,
-                    label(&p.name, None, format!("integral {} of the phase", k + 1), None, String::new()),
+                    label(
+                        &p.name,
+                        None,
+                        format!("integral {} of the phase", k + 1),
+                        None,
+                        String::new(),
+                    ),
                 );
                 rows.add_linear(row, p.integral_vars[k], 1.0);
                 row
@@ -536,7 +642,13 @@ pub fn assemble(
                     b,
                     g,
                     p.state_nominal[i],
-                    label(&p.name, Some(j), s.name.clone(), Some(s.span), unit_of(s.dim)),
+                    label(
+                        &p.name,
+                        Some(j),
+                        s.name.clone(),
+                        Some(s.span),
+                        unit_of(s.dim),
+                    ),
                 );
             }
             node_var.push(first);
@@ -553,7 +665,10 @@ pub fn assemble(
             if !terminal {
                 for c in &p.controls {
                     for t in c.breakpoints() {
-                        if t > tau_a + TAU_EPS && t < tau_b - TAU_EPS && !cuts.iter().any(|&u| (u - t).abs() <= TAU_EPS) {
+                        if t > tau_a + TAU_EPS
+                            && t < tau_b - TAU_EPS
+                            && !cuts.iter().any(|&u| (u - t).abs() <= TAU_EPS)
+                        {
                             cuts.push(t);
                         }
                     }
@@ -563,10 +678,19 @@ pub fn assemble(
             }
             // Pieces per sub-interval (the terminal node uses the last piece).
             let pieces: Vec<Vec<(f64, f64, super::controls::Piece)>> = if terminal {
-                vec![p.controls.iter().map(|c| c.piece_at(1.0 - TAU_EPS)).collect()]
+                vec![p
+                    .controls
+                    .iter()
+                    .map(|c| c.piece_at(1.0 - TAU_EPS))
+                    .collect()]
             } else {
                 cuts.windows(2)
-                    .map(|w| p.controls.iter().map(|c| c.piece_at(0.5 * (w[0] + w[1]))).collect())
+                    .map(|w| {
+                        p.controls
+                            .iter()
+                            .map(|c| c.piece_at(0.5 * (w[0] + w[1])))
+                            .collect()
+                    })
                     .collect()
             };
             // q slots: the knot variables these pieces use, in first-use order.
@@ -585,9 +709,10 @@ pub fn assemble(
                 .iter()
                 .map(|&v| Affine::var(loc.local(&mut vars, &mut rows, v)))
                 .collect();
-            let localise = |a: &Affine, vars: &mut Variables, rows: &mut Rows, loc: &mut Localiser| {
-                a.renamed(|v| loc.local(vars, rows, v))
-            };
+            let localise =
+                |a: &Affine, vars: &mut Variables, rows: &mut Rows, loc: &mut Localiser| {
+                    a.renamed(|v| loc.local(vars, rows, v))
+                };
             let t0 = if uses_time {
                 localise(&p.t0, &mut vars, &mut rows, &mut loc)
             } else {
@@ -610,7 +735,12 @@ pub fn assemble(
                 .map(|(s, sub)| Sub {
                     tau_a: if terminal { 1.0 } else { cuts[s] },
                     tau_b: if terminal { 1.0 } else { cuts[s + 1] },
-                    laws: p.controls.iter().zip(sub).map(|(c, piece)| c.law(*piece, slot_of)).collect::<Vec<ControlLaw>>(),
+                    laws: p
+                        .controls
+                        .iter()
+                        .zip(sub)
+                        .map(|(c, piece)| c.law(*piece, slot_of))
+                        .collect::<Vec<ControlLaw>>(),
                     outputs: Vec::new(),
                 })
                 .collect();
@@ -619,24 +749,50 @@ pub fn assemble(
             if p.point_tape.is_some() {
                 let mut at_node = Vec::new();
                 for (out, lo, hi, name, span, dim, _is_path) in &point_rows {
-                    let row = rows.add((*lo, *hi), None, label(&p.name, Some(j), name.clone(), Some(*span), unit_of(*dim)));
+                    let row = rows.add(
+                        (*lo, *hi),
+                        None,
+                        label(&p.name, Some(j), name.clone(), Some(*span), unit_of(*dim)),
+                    );
                     at_node.push((*out, row));
                 }
-                points.push(PointEval { tau: tau_a, sub: 0, source: None, rows: at_node });
+                points.push(PointEval {
+                    tau: tau_a,
+                    sub: 0,
+                    source: None,
+                    rows: at_node,
+                });
                 if !terminal && n_path > 0 {
                     let n_points = p.path_points;
                     for k in 1..n_points {
                         let tau = tau_a + (tau_b - tau_a) * k as f64 / n_points as f64;
-                        let s = (0..subs.len()).find(|&s| tau <= subs[s].tau_b + TAU_EPS).unwrap_or(subs.len() - 1);
+                        let s = (0..subs.len())
+                            .find(|&s| tau <= subs[s].tau_b + TAU_EPS)
+                            .unwrap_or(subs.len() - 1);
                         subs[s].outputs.push(tau);
                         let mut here = Vec::new();
                         for (out, lo, hi, name, span, dim, is_path) in &point_rows {
                             if *is_path {
-                                let row = rows.add((*lo, *hi), None, label(&p.name, Some(j), format!("{name} (interior point {k})"), Some(*span), unit_of(*dim)));
+                                let row = rows.add(
+                                    (*lo, *hi),
+                                    None,
+                                    label(
+                                        &p.name,
+                                        Some(j),
+                                        format!("{name} (interior point {k})"),
+                                        Some(*span),
+                                        unit_of(*dim),
+                                    ),
+                                );
                                 here.push((*out, row));
                             }
                         }
-                        points.push(PointEval { tau, sub: s, source: Some((s, subs[s].outputs.len() - 1)), rows: here });
+                        points.push(PointEval {
+                            tau,
+                            sub: s,
+                            source: Some((s, subs[s].outputs.len() - 1)),
+                            rows: here,
+                        });
                     }
                 }
             }
@@ -648,7 +804,13 @@ pub fn assemble(
                     rows.add(
                         (0.0, 0.0),
                         Some(p.state_nominal[i]),
-                        label(&p.name, Some(j), format!("continuity of {}", s.name), Some(s.span), unit_of(s.dim)),
+                        label(
+                            &p.name,
+                            Some(j),
+                            format!("continuity of {}", s.name),
+                            Some(s.span),
+                            unit_of(s.dim),
+                        ),
                     );
                 }
                 pending_continuity = Some(first_row);
@@ -663,13 +825,21 @@ pub fn assemble(
                 subs,
                 continuity_row,
                 next_x_var: 0,
-                quadrature_rows: if terminal { Vec::new() } else { quadrature_rows.clone() },
+                quadrature_rows: if terminal {
+                    Vec::new()
+                } else {
+                    quadrature_rows.clone()
+                },
                 points,
             });
             vars.end_block();
         }
         let count = groups.len();
-        for g in groups.iter_mut().take(count).filter(|g| g.plan == plan_index) {
+        for g in groups
+            .iter_mut()
+            .take(count)
+            .filter(|g| g.plan == plan_index)
+        {
             if g.node + 1 < n_nodes {
                 g.next_x_var = node_var[g.node + 1];
             }
@@ -696,7 +866,17 @@ pub fn assemble(
         let s0 = p.node_var[0];
         for (i, value) in &phase.initial_fixed {
             if eval_const(program, value, &EvalEnv::default()).is_none() {
-                let row = rows.add((0.0, 0.0), Some(p.state_nominal[*i]), label(&p.name, Some(0), format!("initial {}", model.states[*i].name), Some(value.span), unit_of(model.states[*i].dim)));
+                let row = rows.add(
+                    (0.0, 0.0),
+                    Some(p.state_nominal[*i]),
+                    label(
+                        &p.name,
+                        Some(0),
+                        format!("initial {}", model.states[*i].name),
+                        Some(value.span),
+                        unit_of(model.states[*i].dim),
+                    ),
+                );
                 rows.add_linear(row, s0 + i, 1.0);
                 link_rows.insert((pid, *i), row);
             }
@@ -706,17 +886,45 @@ pub fn assemble(
             let pred_model = &program.models[program.phases[link.predecessor].model];
             let s_n = pred.node_var[pred.node_var.len() - 1];
             for &(si, pi) in &link.continuous {
-                let row = rows.add((0.0, 0.0), Some(p.state_nominal[si]), label(&p.name, Some(0), format!("link of {} from {}", model.states[si].name, pred.name), Some(link.span), unit_of(model.states[si].dim)));
+                let row = rows.add(
+                    (0.0, 0.0),
+                    Some(p.state_nominal[si]),
+                    label(
+                        &p.name,
+                        Some(0),
+                        format!("link of {} from {}", model.states[si].name, pred.name),
+                        Some(link.span),
+                        unit_of(model.states[si].dim),
+                    ),
+                );
                 rows.add_linear(row, s0 + si, 1.0);
                 rows.add_linear(row, s_n + pi, -1.0);
             }
             for jump in &link.jumps {
-                let row = rows.add((0.0, 0.0), Some(p.state_nominal[jump.state]), label(&p.name, Some(0), format!("jump of {}", model.states[jump.state].name), Some(jump.span), unit_of(model.states[jump.state].dim)));
+                let row = rows.add(
+                    (0.0, 0.0),
+                    Some(p.state_nominal[jump.state]),
+                    label(
+                        &p.name,
+                        Some(0),
+                        format!("jump of {}", model.states[jump.state].name),
+                        Some(jump.span),
+                        unit_of(model.states[jump.state].dim),
+                    ),
+                );
                 rows.add_linear(row, s0 + jump.state, 1.0);
                 if jump.op != JumpOp::Set {
                     let name = &model.states[jump.state].name;
                     let Some(pi) = pred_model.states.iter().position(|s| &s.name == name) else {
-                        return Err(error("E1104", jump.span, format!("`{name}` has no value at the end of `{}` to change", pred.name), "use `=` to set it"));
+                        return Err(error(
+                            "E1104",
+                            jump.span,
+                            format!(
+                                "`{name}` has no value at the end of `{}` to change",
+                                pred.name
+                            ),
+                            "use `=` to set it",
+                        ));
                     };
                     rows.add_linear(row, s_n + pi, -1.0);
                 }
@@ -727,11 +935,15 @@ pub fn assemble(
     for &pid in &order {
         let phase = &program.phases[pid];
         let model = &program.models[phase.model];
-        let mut exprs: Vec<(&Expr, Option<(PhaseId, f64)>, String)> = Vec::new();
+        let mut exprs: Vec<StartItem> = Vec::with_capacity(4);
         let mut rules = Vec::new();
         for (i, value) in &phase.initial_fixed {
             if eval_const(program, value, &EvalEnv::default()).is_none() {
-                exprs.push((value, Some((pid, 0.0)), format!("initial_{}", model.states[*i].name)));
+                exprs.push((
+                    value,
+                    Some((pid, 0.0)),
+                    format!("initial_{}", model.states[*i].name),
+                ));
                 rules.push(StartRule::Set(*i));
             }
         }
@@ -745,8 +957,16 @@ pub fn assemble(
             }
             for jump in &link.jumps {
                 let name = &model.states[jump.state].name;
-                let pi = pred_model.states.iter().position(|s| &s.name == name).unwrap_or(0);
-                exprs.push((&jump.value, Some((link.predecessor, 1.0)), format!("jump_{name}")));
+                let pi = pred_model
+                    .states
+                    .iter()
+                    .position(|s| &s.name == name)
+                    .unwrap_or(0);
+                exprs.push((
+                    &jump.value,
+                    Some((link.predecessor, 1.0)),
+                    format!("jump_{name}"),
+                ));
                 rules.push(match jump.op {
                     JumpOp::Set => StartRule::Set(jump.state),
                     JumpOp::Add => StartRule::AddTo(jump.state, s_n + pi),
@@ -759,10 +979,18 @@ pub fn assemble(
         } else {
             let items: Vec<MissionItem> = exprs
                 .iter()
-                .map(|(e, at, name)| MissionItem { expr: e, at: *at, name: name.clone() })
+                .map(|(e, at, name)| MissionItem {
+                    expr: e,
+                    at: *at,
+                    name: name.clone(),
+                })
                 .collect();
             let t = lower::lower_mission(program, &items, library)?;
-            Some(StartValues { tape: t.tape, inputs: t.inputs, rules })
+            Some(StartValues {
+                tape: t.tape,
+                inputs: t.inputs,
+                rules,
+            })
         };
         let plan = &mut phases[plan_of_phase[pid]];
         plan.start_continuous = continuous;
@@ -775,9 +1003,21 @@ pub fn assemble(
     }
     // Durations must not be negative where they are not plain bounded variables.
     for p in &phases {
-        let plain_var = p.duration.terms.len() == 1 && p.duration.terms[0].1 == 1.0 && p.duration.constant == 0.0;
+        let plain_var = p.duration.terms.len() == 1
+            && p.duration.terms[0].1 == 1.0
+            && p.duration.constant == 0.0;
         if p.duration.as_constant().is_none() && !plain_var {
-            let row = rows.add((0.0, f64::INFINITY), None, label(&p.name, None, "duration >= 0".into(), Some(program.phases[p.phase].span), "s".into()));
+            let row = rows.add(
+                (0.0, f64::INFINITY),
+                None,
+                label(
+                    &p.name,
+                    None,
+                    "duration >= 0".into(),
+                    Some(program.phases[p.phase].span),
+                    "s".into(),
+                ),
+            );
             for &(v, w) in &p.duration.terms {
                 rows.add_linear(row, v, w);
             }
@@ -840,8 +1080,14 @@ pub fn mission_input_affine(
     plan_of_phase: &[usize],
     param_vars: &[usize],
 ) -> Result<Affine, Diagnostic> {
-    let node_of = |p: &PhasePlan, tau: f64| p.node_tau.iter().position(|&t| (t - tau).abs() <= TAU_EPS);
-    let missing = || Diagnostic::error("E1105", "internal transcription error: a mission input has no node".to_string());
+    let node_of =
+        |p: &PhasePlan, tau: f64| p.node_tau.iter().position(|&t| (t - tau).abs() <= TAU_EPS);
+    let missing = || {
+        Diagnostic::error(
+            "E1105",
+            "internal transcription error: a mission input has no node".to_string(),
+        )
+    };
     Ok(match *input {
         MissionInput::Param(k) => Affine::var(param_vars[k]),
         MissionInput::Duration(pid) => phases[plan_of_phase[pid]].duration.clone(),
@@ -862,7 +1108,11 @@ pub fn mission_input_affine(
         }
         MissionInput::Integral { phase, integrand } => {
             let p = &phases[plan_of_phase[phase]];
-            let k = p.integrand_ids.iter().position(|&i| i == integrand).ok_or_else(missing)?;
+            let k = p
+                .integrand_ids
+                .iter()
+                .position(|&i| i == integrand)
+                .ok_or_else(missing)?;
             Affine::var(p.integral_vars[k])
         }
     })
@@ -879,7 +1129,7 @@ fn phase_times(
     let mut t0 = vec![Affine::constant(0.0); n];
     let mut duration = vec![Affine::constant(0.0); n];
     let mut guess_t0 = vec![0.0; n];
-    let spec_value = |spec: &TimeSpec| -> Result<(Option<f64>, (f64, f64), Option<f64>), Diagnostic> {
+    let spec_value = |spec: &TimeSpec| -> Result<TimeValue, Diagnostic> {
         Ok(match spec {
             TimeSpec::Fixed(e) => {
                 let v = constant(program, e, "a phase time")?;
@@ -907,7 +1157,10 @@ fn phase_times(
         let (start, start_guess) = match &phase.link {
             Some(link) => {
                 let p = link.predecessor;
-                (t0[p].add_scaled(&duration[p], 1.0), guess_t0[p] + duration[p].eval(&vars.guess))
+                (
+                    t0[p].add_scaled(&duration[p], 1.0),
+                    guess_t0[p] + duration[p].eval(&vars.guess),
+                )
             }
             None => match &phase.start {
                 None => (Affine::constant(0.0), 0.0),
@@ -915,7 +1168,18 @@ fn phase_times(
                     (Some(v), _, _) => (Affine::constant(v), v),
                     (None, b, g) => {
                         let g = g.unwrap_or_else(|| default_in(b));
-                        let v = vars.add(b, g, nominal_of(b, g), label(name, None, "start time".into(), Some(phase.span), "s".into()));
+                        let v = vars.add(
+                            b,
+                            g,
+                            nominal_of(b, g),
+                            label(
+                                name,
+                                None,
+                                "start time".into(),
+                                Some(phase.span),
+                                "s".into(),
+                            ),
+                        );
                         (Affine::var(v), g)
                     }
                 },
@@ -927,7 +1191,12 @@ fn phase_times(
                 (None, b, g) => {
                     let b = (b.0.max(0.0), b.1);
                     let g = g.unwrap_or_else(|| default_in(b));
-                    Affine::var(vars.add(b, g, nominal_of(b, g), label(name, None, "duration".into(), Some(phase.span), "s".into())))
+                    Affine::var(vars.add(
+                        b,
+                        g,
+                        nominal_of(b, g),
+                        label(name, None, "duration".into(), Some(phase.span), "s".into()),
+                    ))
                 }
             }
         } else if let Some(spec) = &phase.end {
@@ -939,13 +1208,27 @@ fn phase_times(
                     match start.as_constant() {
                         Some(s) => {
                             let db = ((b.0 - s).max(0.0), b.1 - s);
-                            Affine::var(vars.add(db, g, nominal_of(db, g), label(name, None, "duration".into(), Some(phase.span), "s".into())))
+                            Affine::var(vars.add(
+                                db,
+                                g,
+                                nominal_of(db, g),
+                                label(name, None, "duration".into(), Some(phase.span), "s".into()),
+                            ))
                         }
                         None => {
-                            let v = vars.add((0.0, f64::INFINITY), g, nominal_of((0.0, f64::INFINITY), g), label(name, None, "duration".into(), Some(phase.span), "s".into()));
+                            let v = vars.add(
+                                (0.0, f64::INFINITY),
+                                g,
+                                nominal_of((0.0, f64::INFINITY), g),
+                                label(name, None, "duration".into(), Some(phase.span), "s".into()),
+                            );
                             let dur = Affine::var(v);
                             let end = start.add_scaled(&dur, 1.0);
-                            let row = rows.add(b, None, label(name, None, "end time".into(), Some(phase.span), "s".into()));
+                            let row = rows.add(
+                                b,
+                                None,
+                                label(name, None, "end time".into(), Some(phase.span), "s".into()),
+                            );
                             for &(var, w) in &end.terms {
                                 rows.add_linear(row, var, w);
                             }
@@ -956,7 +1239,13 @@ fn phase_times(
                 }
             }
         } else {
-            return Err(error("E1106", phase.span, format!("phase `{name}` has neither `end` nor `duration`"), "no end time").with_help("add `end = ...`, `end in [a, b] guess g` or `duration = ...`"));
+            return Err(error(
+                "E1106",
+                phase.span,
+                format!("phase `{name}` has neither `end` nor `duration`"),
+                "no end time",
+            )
+            .with_help("add `end = ...`, `end in [a, b] guess g` or `duration = ...`"));
         };
         t0[pid] = start;
         guess_t0[pid] = start_guess;

@@ -103,7 +103,11 @@ impl ControlGrid {
     }
 
     /// The law of `piece` for `PhaseRhs`, with knot variables mapped to q slots by `slot`.
-    pub fn law(&self, piece: (f64, f64, Piece), mut slot: impl FnMut(usize) -> usize) -> ControlLaw {
+    pub fn law(
+        &self,
+        piece: (f64, f64, Piece),
+        mut slot: impl FnMut(usize) -> usize,
+    ) -> ControlLaw {
         match piece.2 {
             Piece::Fixed(v) => ControlLaw::Fixed(v),
             Piece::Constant(k) => ControlLaw::Constant(slot(self.knot_vars[k])),
@@ -157,6 +161,16 @@ mod tests {
         assert_eq!(g.affine_at_node(0.2), Affine::var(10));
         assert_eq!(g.affine_at_node(1.0), Affine::var(12));
         let mid = g.affine_at_node(0.4);
-        assert!((mid.eval(&[0.0; 10].iter().chain(&[1.0, 3.0, 0.0]).copied().collect::<Vec<_>>()) - 2.0).abs() < 1e-15);
+        assert!(
+            (mid.eval(
+                &[0.0; 10]
+                    .iter()
+                    .chain(&[1.0, 3.0, 0.0])
+                    .copied()
+                    .collect::<Vec<_>>()
+            ) - 2.0)
+                .abs()
+                < 1e-15
+        );
     }
 }

@@ -10,8 +10,10 @@
 use super::assemble::{default_in, mission_input_affine};
 use super::plan::{PhasePlan, Plan, StartRule};
 use crate::diag::Span;
-use crate::integrate::{Dopri5Settings, Integrator, IntervalRequest, Method, OdeRhs, RhsError, SensitivityMode};
-use crate::tape::{EvalError, Tape, TapeWorkspace};
+use crate::integrate::{
+    Dopri5Settings, Integrator, IntervalRequest, Method, OdeRhs, RhsError, SensitivityMode,
+};
+use crate::tape::{EvalError, TapeWorkspace};
 
 /// A simulated phase: absolute times, states and controls at each time.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,7 +60,8 @@ impl ClosedLoop<'_> {
         let nu = p.n_controls;
         self.inputs[1 + nx..1 + nx + nu].fill(0.0);
         self.inputs[1 + nx + nu..].copy_from_slice(&self.params);
-        p.guess_tape.eval(&mut self.guess_ws, &self.inputs, &mut self.guess_out)?;
+        p.guess_tape
+            .eval(&mut self.guess_ws, &self.inputs, &mut self.guess_out)?;
         for (c, grid) in p.controls.iter().enumerate() {
             let fixed = grid.fixed.iter().find(|&&(end, _)| tau < end);
             let mut u = match fixed {
@@ -68,7 +71,10 @@ impl ClosedLoop<'_> {
             if !u.is_finite() {
                 u = default_in(grid.bounds);
             }
-            self.inputs[1 + nx + c] = u.clamp(grid.bounds.0.min(grid.bounds.1), grid.bounds.1.max(grid.bounds.0));
+            self.inputs[1 + nx + c] = u.clamp(
+                grid.bounds.0.min(grid.bounds.1),
+                grid.bounds.1.max(grid.bounds.0),
+            );
         }
         Ok(())
     }
@@ -115,11 +121,10 @@ impl OdeRhs for ClosedLoop<'_> {
     }
 }
 
-/// Simulates every phase in plan order from the guess, writing the starting point into `x`
-/// (which holds the layout's default guesses on entry). `dense` extra output points per phase
-/// are returned for display.
-pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<SimulatedPhase>, GuessError> {
-    let mut out = Vec::new();
+/// Sets phase `pi`'s start state in `x` from its predecessor's end (continuity, jumps) and its
+/// non-constant `initial` values.
+pub fn apply_start(plan: &Plan, pi: usize, x: &mut [f64]) -> Result<(), GuessError> {
+    let p = &plan.phases[pi];
     let plan_of_phase = {
         let n = plan.phases.iter().map(|p| p.phase + 1).max().unwrap_or(0);
         let mut v = vec![usize::MAX; n];
@@ -128,31 +133,53 @@ pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<Si
         }
         v
     };
+    let s0 = p.node_var[0];
+    for &(si, pred_var) in &p.start_continuous {
+        x[s0 + si] = x[pred_var];
+    }
+    if let Some(start) = &p.start_values {
+        let inputs: Vec<f64> = start
+            .inputs
+            .iter()
+            .map(|input| {
+                mission_input_affine(input, &plan.phases, &plan_of_phase, &plan.param_vars)
+                    .map(|a| a.eval(x))
+            })
+            .collect::<Result<_, _>>()
+            .map_err(|d| GuessError {
+                message: d.message,
+                span: None,
+            })?;
+        let mut ws = TapeWorkspace::new(&start.tape);
+        let mut values = vec![0.0; start.tape.n_outputs()];
+        start
+            .tape
+            .eval(&mut ws, &inputs, &mut values)
+            .map_err(|e| tape_error(&p.name, e))?;
+        for (k, rule) in start.rules.iter().enumerate() {
+            match *rule {
+                StartRule::Set(si) => x[s0 + si] = values[k],
+                StartRule::AddTo(si, pred_var) => x[s0 + si] = x[pred_var] + values[k],
+                StartRule::SubtractFrom(si, pred_var) => x[s0 + si] = x[pred_var] - values[k],
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Simulates every phase in plan order from the guess, writing the starting point into `x`
+/// (which holds the layout's default guesses on entry). `dense` extra output points per phase
+/// are returned for display.
+pub fn simulate_guess(
+    plan: &Plan,
+    x: &mut [f64],
+    dense: usize,
+) -> Result<Vec<SimulatedPhase>, GuessError> {
+    let mut out = Vec::new();
     for (pi, p) in plan.phases.iter().enumerate() {
         let nx = p.n_states;
         let s0 = p.node_var[0];
-        // Start state: continuity, jumps and initial values.
-        for &(si, pred_var) in &p.start_continuous {
-            x[s0 + si] = x[pred_var];
-        }
-        if let Some(start) = &p.start_values {
-            let inputs: Vec<f64> = start
-                .inputs
-                .iter()
-                .map(|input| mission_input_affine(input, &plan.phases, &plan_of_phase, &plan.param_vars).map(|a| a.eval(x)))
-                .collect::<Result<_, _>>()
-                .map_err(|d| GuessError { message: d.message, span: None })?;
-            let mut ws = TapeWorkspace::new(&start.tape);
-            let mut values = vec![0.0; start.tape.n_outputs()];
-            start.tape.eval(&mut ws, &inputs, &mut values).map_err(|e| tape_error(&p.name, e))?;
-            for (k, rule) in start.rules.iter().enumerate() {
-                match *rule {
-                    StartRule::Set(si) => x[s0 + si] = values[k],
-                    StartRule::AddTo(si, pred_var) => x[s0 + si] = x[pred_var] + values[k],
-                    StartRule::SubtractFrom(si, pred_var) => x[s0 + si] = x[pred_var] - values[k],
-                }
-            }
-        }
+        apply_start(plan, pi, x)?;
         let t0 = p.t0.eval(x);
         let duration = p.duration.eval(x);
         let params: Vec<f64> = plan.param_vars.iter().map(|&v| x[v]).collect();
@@ -182,8 +209,16 @@ pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<Si
         let n = nx + p.n_quadratures;
         let mut nominal = p.state_nominal.clone();
         nominal.extend(std::iter::repeat_n(1.0, p.n_quadratures));
-        let mut integrator = Integrator::new(Method::Dopri5(Dopri5Settings::with_tolerances(1e-9, 1e-9)), n, 0, &nominal)
-            .map_err(|e| GuessError { message: e.to_string(), span: None })?;
+        let mut integrator = Integrator::new(
+            Method::Dopri5(Dopri5Settings::with_tolerances(1e-9, 1e-9)),
+            n,
+            0,
+            &nominal,
+        )
+        .map_err(|e| GuessError {
+            message: e.to_string(),
+            span: None,
+        })?;
         let mut output = integrator.new_output();
         let mut start = vec![0.0; n];
         start[..nx].copy_from_slice(&x[s0..s0 + nx]);
@@ -197,23 +232,35 @@ pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<Si
                 output_times: &times,
                 sensitivities: SensitivityMode::StatesOnly,
             };
-            integrator.integrate(&mut rhs, &request, &mut output).map_err(|e| {
-                let t = e.time().map(|tau| t0 + tau * duration);
-                GuessError {
-                    message: format!(
-                        "simulating the guess of phase `{}`{}: {e}",
-                        p.name,
-                        t.map_or(String::new(), |t| format!(" (t = {t:.6} s)"))
-                    ),
-                    span: e.span(),
-                }
-            })?;
-            (0..times.len()).map(|k| output.output_state(k).map(<[f64]>::to_vec).unwrap_or_else(|| start.clone())).collect()
+            integrator
+                .integrate(&mut rhs, &request, &mut output)
+                .map_err(|e| {
+                    let t = e.time().map(|tau| t0 + tau * duration);
+                    GuessError {
+                        message: format!(
+                            "simulating the guess of phase `{}`{}: {e}",
+                            p.name,
+                            t.map_or(String::new(), |t| format!(" (t = {t:.6} s)"))
+                        ),
+                        span: e.span(),
+                    }
+                })?;
+            (0..times.len())
+                .map(|k| {
+                    output
+                        .output_state(k)
+                        .map(<[f64]>::to_vec)
+                        .unwrap_or_else(|| start.clone())
+                })
+                .collect()
         } else {
             vec![start.clone(); times.len()]
         };
         let at = |tau: f64| -> &Vec<f64> {
-            let k = times.iter().position(|&t| (t - tau).abs() <= 1e-12).unwrap_or(0);
+            let k = times
+                .iter()
+                .position(|&t| (t - tau).abs() <= 1e-12)
+                .unwrap_or(0);
             &states[k]
         };
         for (j, &tau) in p.node_tau.iter().enumerate() {
@@ -224,18 +271,25 @@ pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<Si
         }
         let mut controls_at = Vec::with_capacity(times.len());
         for (k, &tau) in times.iter().enumerate() {
-            rhs.controls(tau, &states[k]).map_err(|e| tape_error(&p.name, e))?;
+            rhs.controls(tau, &states[k])
+                .map_err(|e| tape_error(&p.name, e))?;
             controls_at.push(rhs.inputs[1 + nx..1 + nx + p.n_controls].to_vec());
         }
         for (c, grid) in p.controls.iter().enumerate() {
             for (k, &var) in grid.knot_vars.iter().enumerate() {
                 let tau = grid.knots[k];
-                rhs.controls(tau, at(tau)).map_err(|e| tape_error(&p.name, e))?;
+                rhs.controls(tau, at(tau))
+                    .map_err(|e| tape_error(&p.name, e))?;
                 // At a fixed segment's end the free part starts: use the law, not the fixed value.
                 let mut u = rhs.inputs[1 + nx + c];
-                if grid.fixed.iter().any(|&(end, _)| tau < end) || (k == 0 && !grid.fixed.is_empty()) {
+                if grid.fixed.iter().any(|&(end, _)| tau < end)
+                    || (k == 0 && !grid.fixed.is_empty())
+                {
                     rhs.guess_out.get(c).inspect(|&&g| u = g);
-                    u = u.clamp(grid.bounds.0.min(grid.bounds.1), grid.bounds.1.max(grid.bounds.0));
+                    u = u.clamp(
+                        grid.bounds.0.min(grid.bounds.1),
+                        grid.bounds.1.max(grid.bounds.0),
+                    );
                 }
                 x[var] = u;
             }
@@ -253,9 +307,4 @@ pub fn simulate_guess(plan: &Plan, x: &mut [f64], dense: usize) -> Result<Vec<Si
         }
     }
     Ok(out)
-}
-
-/// Reads a tape for its own sake (keeps `Tape` in this module's vocabulary).
-pub fn n_outputs(tape: &Tape) -> usize {
-    tape.n_outputs()
 }

@@ -10,7 +10,6 @@
 //! `freeze_steps` records the step sequences so later evaluations replay them (frozen steps:
 //! finite differences then differentiate the same discrete map the sensitivities do).
 
-use super::affine::Affine;
 use super::phase_rhs::PhaseRhs;
 use super::plan::{Group, Plan};
 use crate::integrate::{
@@ -24,7 +23,11 @@ use std::ops::Range;
 /// Integration settings of the transcription.
 #[derive(Clone, Debug, PartialEq)]
 pub enum IntegratorChoice {
-    Dopri5 { rtol: f64, atol: f64, max_steps: usize },
+    Dopri5 {
+        rtol: f64,
+        atol: f64,
+        max_steps: usize,
+    },
     /// Fixed-step RK4 with this many steps per shooting interval (at least).
     Rk4 { steps_per_interval: usize },
 }
@@ -38,6 +41,11 @@ impl Default for IntegratorChoice {
         }
     }
 }
+
+/// (τ, states, controls) of a trajectory sample.
+pub type TrajectoryPoint = (f64, Vec<f64>, Vec<f64>);
+/// A re-integrated point and its gaps (variable, |difference|) at the node states.
+pub type Reintegrated = (Vec<f64>, Vec<(usize, f64)>);
 
 /// Where Jacobian entries go: recorded as (row, var) to build the pattern, or written.
 enum Sink<'a> {
@@ -125,7 +133,13 @@ impl Shooting {
         let mut work = Vec::new();
         for p in &plan.phases {
             let n_params = p.layout.n_params;
-            let rhs = PhaseRhs::new(p.rhs_tape.clone(), p.n_states, p.n_controls, n_params, p.n_q)?;
+            let rhs = PhaseRhs::new(
+                p.rhs_tape.clone(),
+                p.n_states,
+                p.n_controls,
+                n_params,
+                p.n_q,
+            )?;
             let n = p.n_states + p.n_quadratures;
             let mut nominal = p.state_nominal.clone();
             nominal.extend(std::iter::repeat_n(1.0, p.n_quadratures));
@@ -160,7 +174,11 @@ impl Shooting {
         let mission_ws = TapeWorkspace::new(m);
         let (mi, mo) = (m.n_inputs(), m.n_outputs());
         let x0 = plan.vars.guess.clone();
-        let recorded = plan.groups.iter().map(|g| vec![StepSequence::default(); g.subs.len()]).collect();
+        let recorded = plan
+            .groups
+            .iter()
+            .map(|g| vec![StepSequence::default(); g.subs.len()])
+            .collect();
         let mut shooting = Shooting {
             work,
             mission_ws,
@@ -213,9 +231,16 @@ impl Shooting {
 
     /// The node states of group `gi`'s trajectory at its output times, integrating with the
     /// current settings (states only): (τ, state) pairs, for reports.
-    pub fn trajectory(&mut self, x: &[f64], plan_index: usize, per_interval: usize) -> Result<Vec<(f64, Vec<f64>, Vec<f64>)>, EvalError> {
+    pub fn trajectory(
+        &mut self,
+        x: &[f64],
+        plan_index: usize,
+        per_interval: usize,
+    ) -> Result<Vec<TrajectoryPoint>, EvalError> {
         let mut out = Vec::new();
-        let group_ids: Vec<usize> = (0..self.plan.groups.len()).filter(|&g| self.plan.groups[g].plan == plan_index).collect();
+        let group_ids: Vec<usize> = (0..self.plan.groups.len())
+            .filter(|&g| self.plan.groups[g].plan == plan_index)
+            .collect();
         for gi in group_ids {
             let group = self.plan.groups[gi].clone();
             let p = &self.plan.phases[plan_index];
@@ -225,15 +250,30 @@ impl Shooting {
             let mut state = vec![0.0; n];
             state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
             let controls = |sub: &super::plan::Sub, tau: f64, params: &[f64]| -> Vec<f64> {
-                sub.laws.iter().map(|l| l.eval(tau, &params[..p.n_q]).0).collect()
+                sub.laws
+                    .iter()
+                    .map(|l| l.eval(tau, &params[..p.n_q]).0)
+                    .collect()
             };
             if group.terminal {
-                out.push((1.0, state[..nx].to_vec(), controls(&group.subs[0], 1.0, &params)));
+                out.push((
+                    1.0,
+                    state[..nx].to_vec(),
+                    controls(&group.subs[0], 1.0, &params),
+                ));
                 continue;
             }
             for sub in &group.subs {
-                let times: Vec<f64> = (1..=per_interval.max(1)).map(|k| sub.tau_a + (sub.tau_b - sub.tau_a) * k as f64 / per_interval.max(1) as f64).collect();
-                out.push((sub.tau_a, state[..nx].to_vec(), controls(sub, sub.tau_a, &params)));
+                let times: Vec<f64> = (1..=per_interval.max(1))
+                    .map(|k| {
+                        sub.tau_a + (sub.tau_b - sub.tau_a) * k as f64 / per_interval.max(1) as f64
+                    })
+                    .collect();
+                out.push((
+                    sub.tau_a,
+                    state[..nx].to_vec(),
+                    controls(sub, sub.tau_a, &params),
+                ));
                 let w = &mut self.work[plan_index];
                 w.rhs.set_controls(&sub.laws);
                 let request = IntervalRequest {
@@ -313,7 +353,10 @@ impl Shooting {
     ) -> Result<f64, EvalError> {
         if let Some(v) = x.iter().position(|v| !v.is_finite()) {
             return Err(EvalError {
-                message: format!("variable {} ({}) is not finite", v, self.plan.vars.labels[v].name),
+                message: format!(
+                    "variable {} ({}) is not finite",
+                    v, self.plan.vars.labels[v].name
+                ),
                 span: self.plan.vars.labels[v].span,
             });
         }
@@ -339,11 +382,20 @@ impl Shooting {
         let n_in = self.mission_inputs.len();
         if derivatives {
             m.tape
-                .jacobian(&mut self.mission_ws, &self.mission_inputs, &mut self.mission_values, &mut self.mission_jacobian)
+                .jacobian(
+                    &mut self.mission_ws,
+                    &self.mission_inputs,
+                    &mut self.mission_values,
+                    &mut self.mission_jacobian,
+                )
                 .map_err(EvalError::from)?;
         } else {
             m.tape
-                .eval(&mut self.mission_ws, &self.mission_inputs, &mut self.mission_values)
+                .eval(
+                    &mut self.mission_ws,
+                    &self.mission_inputs,
+                    &mut self.mission_values,
+                )
                 .map_err(EvalError::from)?;
         }
         for &(k, row, w) in &m.rows {
@@ -360,7 +412,7 @@ impl Shooting {
         let mut f = 0.0;
         if let Some((k, sign)) = m.objective {
             f = sign * self.mission_values[k];
-            if let (true, Some(grad)) = (derivatives, grad.as_deref_mut()) {
+            if let (true, Some(grad)) = (derivatives, grad) {
                 for (l, a) in m.input_affine.iter().enumerate() {
                     let d = sign * self.mission_jacobian[k * n_in + l];
                     for &(v, wt) in &a.terms {
@@ -380,7 +432,10 @@ impl Shooting {
         if let Some(row) = g.iter().position(|v| !v.is_finite()) {
             let label = &self.plan.rows.labels[row];
             return Err(EvalError {
-                message: format!("constraint `{}` of phase `{}` is not finite", label.name, label.phase),
+                message: format!(
+                    "constraint `{}` of phase `{}` is not finite",
+                    label.name, label.phase
+                ),
                 span: label.span,
             });
         }
@@ -426,7 +481,12 @@ impl Shooting {
                     sensitivities: mode,
                 };
                 let result = match &self.frozen {
-                    Some(frozen) => w.integrator.integrate_frozen(&mut w.rhs, &request, &frozen[gi][s], &mut w.output),
+                    Some(frozen) => w.integrator.integrate_frozen(
+                        &mut w.rhs,
+                        &request,
+                        &frozen[gi][s],
+                        &mut w.output,
+                    ),
                     None => w.integrator.integrate(&mut w.rhs, &request, &mut w.output),
                 };
                 self.integrations += 1;
@@ -454,10 +514,15 @@ impl Shooting {
                     out
                 };
                 for k in 0..sub.outputs.len() {
-                    let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k))) else {
+                    let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k)))
+                    else {
                         continue;
                     };
-                    let xs = w.output.output_state(k).map(<[f64]>::to_vec).unwrap_or_default();
+                    let xs = w
+                        .output
+                        .output_state(k)
+                        .map(<[f64]>::to_vec)
+                        .unwrap_or_default();
                     let d = if derivatives {
                         match (w.output.output_s_x(k), w.output.output_s_p(k)) {
                             (Some(sx), Some(sp)) => chain(sx, sp, &acc),
@@ -510,8 +575,13 @@ impl Shooting {
                 }
                 w.point_inputs[1 + nx + nu..].copy_from_slice(&params[p.n_q + 2..]);
                 if derivatives {
-                    tape.jacobian(ws, &w.point_inputs, &mut w.point_values, &mut w.point_jacobian)
-                        .map_err(|e| point_error(&self.plan, group, e))?;
+                    tape.jacobian(
+                        ws,
+                        &w.point_inputs,
+                        &mut w.point_values,
+                        &mut w.point_jacobian,
+                    )
+                    .map_err(|e| point_error(&self.plan, group, e))?;
                 } else {
                     tape.eval(ws, &w.point_inputs, &mut w.point_values)
                         .map_err(|e| point_error(&self.plan, group, e))?;
@@ -557,9 +627,57 @@ impl Shooting {
         Ok(())
     }
 
-    /// The value of every mission-tape output at `x` (objective and constraint values).
-    pub fn n_groups(&self) -> usize {
-        self.plan.groups.len()
+    /// Single shooting through the phase graph with the controls, times and parameters of
+    /// `x`: every phase starts from its predecessor's re-integrated end (links applied) and every
+    /// interval from the end of the one before. Returns the re-integrated point and, per node
+    /// state variable, the gap `|x_reintegrated - x|`.
+    pub fn reintegrate(&mut self, x: &[f64]) -> Result<Reintegrated, EvalError> {
+        let mut xv = x.to_vec();
+        for pi in 0..self.plan.phases.len() {
+            super::guess::apply_start(&self.plan, pi, &mut xv).map_err(|e| EvalError {
+                message: e.message,
+                span: e.span,
+            })?;
+            let groups: Vec<usize> = (0..self.plan.groups.len())
+                .filter(|&g| self.plan.groups[g].plan == pi && !self.plan.groups[g].terminal)
+                .collect();
+            for gi in groups {
+                let group = &self.plan.groups[gi];
+                let p = &self.plan.phases[pi];
+                let nx = p.n_states;
+                let params: Vec<f64> = group.params.iter().map(|a| a.eval(&xv)).collect();
+                let mut state = vec![0.0; nx + p.n_quadratures];
+                state[..nx].copy_from_slice(&xv[group.x_var..group.x_var + nx]);
+                let w = &mut self.work[pi];
+                for sub in &group.subs {
+                    w.rhs.set_controls(&sub.laws);
+                    let request = IntervalRequest {
+                        t_start: sub.tau_a,
+                        t_end: sub.tau_b,
+                        x_start: &state,
+                        params: &params,
+                        forced_step_ends: &[],
+                        output_times: &[],
+                        sensitivities: SensitivityMode::StatesOnly,
+                    };
+                    w.integrator
+                        .integrate(&mut w.rhs, &request, &mut w.output)
+                        .map_err(|e| integrate_error(&self.plan, group, &xv, e))?;
+                    state.copy_from_slice(w.output.x_end());
+                }
+                let next = group.next_x_var;
+                xv[next..next + nx].copy_from_slice(&state[..nx]);
+            }
+        }
+        let mut gaps = Vec::new();
+        for p in &self.plan.phases {
+            for &first in &p.node_var {
+                for i in 0..p.n_states {
+                    gaps.push((first + i, (xv[first + i] - x[first + i]).abs()));
+                }
+            }
+        }
+        Ok((xv, gaps))
     }
 }
 
@@ -593,12 +711,13 @@ fn emit_row(g: &Group, nx: usize, row: usize, local: impl Fn(usize) -> f64, sink
 
 fn integrate_error(plan: &Plan, group: &Group, x: &[f64], e: IntegrateError) -> EvalError {
     let p = &plan.phases[group.plan];
-    let t = e
-        .time()
-        .map(|tau| p.t0.eval(x) + tau * p.duration.eval(x));
+    let t = e.time().map(|tau| p.t0.eval(x) + tau * p.duration.eval(x));
     let at = t.map_or(String::new(), |t| format!(" at t = {t:.6} s"));
     EvalError {
-        message: format!("phase `{}`, shooting interval {}{at}: {e}", p.name, group.node),
+        message: format!(
+            "phase `{}`, shooting interval {}{at}: {e}",
+            p.name, group.node
+        ),
         span: e.span(),
     }
 }
@@ -636,7 +755,12 @@ impl Nlp for Shooting {
         self.evaluate(x, g, None, &mut Sink::Discard, false)
     }
 
-    fn eval_derivatives(&mut self, x: &[f64], grad_f: &mut [f64], jac_values: &mut [f64]) -> Result<(), EvalError> {
+    fn eval_derivatives(
+        &mut self,
+        x: &[f64],
+        grad_f: &mut [f64],
+        jac_values: &mut [f64],
+    ) -> Result<(), EvalError> {
         jac_values.fill(0.0);
         let mut g = vec![0.0; self.plan.rows.len()];
         let positions = std::mem::take(&mut self.positions);
@@ -664,7 +788,7 @@ impl Nlp for Shooting {
             }
             blocks
         } else {
-            vec![0..self.plan.vars.len()]
+            std::iter::once(0..self.plan.vars.len()).collect()
         }
     }
 
@@ -683,9 +807,4 @@ impl Nlp for Shooting {
     fn con_labels(&self) -> Vec<RowLabel> {
         self.plan.rows.labels.clone()
     }
-}
-
-/// Keeps `Affine` in this module's vocabulary for callers that evaluate plan quantities.
-pub fn eval_affine(a: &Affine, x: &[f64]) -> f64 {
-    a.eval(x)
 }

@@ -1,0 +1,154 @@
+//! Solve configuration from the mission's `settings`, a solve step's `set` lines and the
+//! command line's `--set key=value`: the SQP settings, the integrator, the transcription layout,
+//! the verification tolerance and parameters fixed from the command line.
+//!
+//! Owns the non-`sqp.*` keys (`integrator.*`, `transcription.*`, `verify.*`); `sqp.*` keys are
+//! passed to `SqpSettings::set`. Unknown keys are errors. Knows nothing of files or terminals.
+
+use crate::ir::{self, Program};
+use crate::sqp::{SettingValue, SqpSettings};
+use crate::transcribe::IntegratorChoice;
+
+#[derive(Clone, Debug)]
+pub struct SolveConfig {
+    pub sqp: SqpSettings,
+    /// `integrator.method`: "dopri5" (default) or "rk4".
+    pub method: String,
+    /// `integrator.rtol`; `None`: 1e-2 of `sqp.tolerance` (a changed step sequence moves the NLP
+    /// functions by about the tolerance, so the integrator must be well below the KKT tolerance).
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
+    pub max_steps: usize,
+    pub rk4_steps: usize,
+    /// `transcription.separable` (default true).
+    pub separable: bool,
+    /// `verify.tolerance` (default 1e-6): the largest violation a re-integrated trajectory may
+    /// show, relative to each row's scale (see docs/solver.md, "Verification").
+    pub verify_tolerance: f64,
+    /// Parameters fixed with `--set name=value` (SI).
+    pub fixed_params: Vec<(usize, f64)>,
+}
+
+impl Default for SolveConfig {
+    fn default() -> SolveConfig {
+        SolveConfig {
+            sqp: SqpSettings::default(),
+            method: "dopri5".into(),
+            rtol: None,
+            atol: None,
+            max_steps: 100_000,
+            rk4_steps: 10,
+            separable: true,
+            verify_tolerance: 1e-6,
+            fixed_params: Vec::new(),
+        }
+    }
+}
+
+fn as_sqp(value: &ir::SettingValue) -> SettingValue {
+    match value {
+        ir::SettingValue::Number(v) => SettingValue::Number(*v),
+        ir::SettingValue::Str(s) => SettingValue::Text(s.clone()),
+        ir::SettingValue::Bool(b) => SettingValue::Bool(*b),
+    }
+}
+
+fn number(key: &str, value: &ir::SettingValue) -> Result<f64, String> {
+    match value {
+        ir::SettingValue::Number(v) if v.is_finite() && *v > 0.0 => Ok(*v),
+        other => Err(format!("`{key}` needs a positive number, found {other:?}")),
+    }
+}
+
+impl SolveConfig {
+    pub fn set(&mut self, key: &str, value: &ir::SettingValue) -> Result<(), String> {
+        if key.starts_with("sqp.") {
+            return self.sqp.set(key, as_sqp(value)).map_err(|e| e.to_string());
+        }
+        match key {
+            "integrator.method" => match value {
+                ir::SettingValue::Str(s) if s == "dopri5" || s == "rk4" => self.method = s.clone(),
+                other => {
+                    return Err(format!(
+                        "`integrator.method` is \"dopri5\" or \"rk4\", found {other:?}"
+                    ))
+                }
+            },
+            "integrator.rtol" => self.rtol = Some(number(key, value)?),
+            "integrator.atol" => self.atol = Some(number(key, value)?),
+            "integrator.max_steps" => self.max_steps = number(key, value)? as usize,
+            "integrator.rk4_steps" => self.rk4_steps = number(key, value)? as usize,
+            "transcription.separable" => match value {
+                ir::SettingValue::Bool(b) => self.separable = *b,
+                other => {
+                    return Err(format!(
+                        "`transcription.separable` is true or false, found {other:?}"
+                    ))
+                }
+            },
+            "verify.tolerance" => self.verify_tolerance = number(key, value)?,
+            _ => {
+                return Err(format!(
+                    "unknown setting `{key}` (see docs/solver.md for the keys)"
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    /// The mission's `settings` block applied to the defaults.
+    pub fn from_program(program: &Program) -> Result<SolveConfig, String> {
+        let mut config = SolveConfig::default();
+        for s in &program.settings {
+            config.set(&s.key, &s.value)?;
+        }
+        Ok(config)
+    }
+
+    /// A command-line `key=value`: a setting, or a mission parameter to fix (in SI).
+    pub fn set_from_text(&mut self, program: &Program, text: &str) -> Result<(), String> {
+        let Some((key, value)) = text.split_once('=') else {
+            return Err(format!("`--set {text}`: expected key=value"));
+        };
+        let (key, value) = (key.trim(), value.trim());
+        if let Some(k) = program.params.iter().position(|p| p.name == key) {
+            let v: f64 = value
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| {
+                    format!(
+                        "`--set {key}={value}`: a parameter needs a finite number (in SI units)"
+                    )
+                })?;
+            self.fixed_params.retain(|(p, _)| *p != k);
+            self.fixed_params.push((k, v));
+            return Ok(());
+        }
+        let parsed = if value == "true" || value == "false" {
+            ir::SettingValue::Bool(value == "true")
+        } else if let Ok(v) = value.parse::<f64>() {
+            if !v.is_finite() {
+                return Err(format!("`--set {key}={value}`: the value must be finite"));
+            }
+            ir::SettingValue::Number(v)
+        } else {
+            ir::SettingValue::Str(value.trim_matches('"').to_string())
+        };
+        self.set(key, &parsed)
+    }
+
+    pub fn integrator(&self) -> IntegratorChoice {
+        if self.method == "rk4" {
+            return IntegratorChoice::Rk4 {
+                steps_per_interval: self.rk4_steps.max(1),
+            };
+        }
+        let rtol = self.rtol.unwrap_or((1e-2 * self.sqp.tolerance).min(1e-8));
+        IntegratorChoice::Dopri5 {
+            rtol,
+            atol: self.atol.unwrap_or(rtol),
+            max_steps: self.max_steps,
+        }
+    }
+}

@@ -1,0 +1,253 @@
+//! The solve stage: runs a mission's solve sequence (each step transcribed with its own
+//! `without` list and settings, warm-started from the step before), evaluates the outputs and
+//! verifies the result by re-integration.
+//!
+//! Owns the sequence, warm starts between layouts (`warm`), settings (`config`) and
+//! verification (`verify`). Takes a checked program; knows nothing of syntax, files or the
+//! terminal (the iteration log goes to the writer it is given). The report stage turns a
+//! `MissionOutcome` into files.
+
+pub mod config;
+pub mod verify;
+pub mod warm;
+
+pub use config::SolveConfig;
+pub use verify::{VerifyReport, Violation};
+
+use crate::builtins::BuiltinLibrary;
+use crate::diag::Diagnostic;
+use crate::ir::{Program, Sense};
+use crate::lower::{self, MissionItem};
+use crate::nlp::Nlp;
+use crate::sqp::{self, SqpResult, SqpStatus, StartPoint};
+use crate::transcribe::{
+    self, assemble::mission_input_affine, IntegratorChoice, Shooting, TranscribeOptions,
+};
+use std::collections::HashMap;
+use std::io::Write;
+
+#[derive(Clone, Debug)]
+pub struct StepReport {
+    pub name: String,
+    pub status: SqpStatus,
+    pub iterations: usize,
+    /// The cost expression's value as written.
+    pub objective: f64,
+}
+
+pub struct MissionOutcome {
+    pub steps: Vec<StepReport>,
+    pub result: SqpResult,
+    /// The last step's NLP (layout, labels, trajectories).
+    pub shooting: Shooting,
+    /// The cost expression's value as written (the maximum for a maximisation).
+    pub objective: f64,
+    /// +1 minimise, -1 maximise (the NLP minimises `sign * cost`).
+    pub sign: f64,
+    /// (name, value in the declared unit, unit text).
+    pub outputs: Vec<(String, f64, String)>,
+    pub verification: VerifyReport,
+    /// Total SQP iterations over all steps.
+    pub iterations: usize,
+}
+
+/// A starting point for the first step: values by variable label (phase, node, name).
+pub type WarmValues = HashMap<(String, Option<usize>, String), f64>;
+
+fn sign_of(program: &Program) -> f64 {
+    match program.objective.as_ref().map(|o| o.sense) {
+        Some(Sense::Maximize) => -1.0,
+        _ => 1.0,
+    }
+}
+
+/// Transcribes `program` for one step.
+fn build(
+    program: &Program,
+    library: &BuiltinLibrary,
+    config: &SolveConfig,
+    without: &[String],
+    integrator: &IntegratorChoice,
+) -> Result<Shooting, Diagnostic> {
+    let options = TranscribeOptions {
+        separable: config.separable,
+        without: without.to_vec(),
+        fixed_params: config.fixed_params.clone(),
+    };
+    transcribe::transcribe(program, library, &options, integrator).map(|(s, _)| s)
+}
+
+/// Runs the whole solve sequence of `program`.
+pub fn solve_mission(
+    program: &Program,
+    library: &BuiltinLibrary,
+    base: &SolveConfig,
+    warm: Option<&WarmValues>,
+    log: &mut dyn Write,
+) -> Result<MissionOutcome, Diagnostic> {
+    let sign = sign_of(program);
+    let default_step = [crate::ir::SolveStep {
+        name: "solve".into(),
+        without: Vec::new(),
+        settings: Vec::new(),
+        span: program
+            .objective
+            .as_ref()
+            .map_or(crate::diag::Span::default(), |o| o.span),
+    }];
+    let steps: &[crate::ir::SolveStep] = if program.solve_steps.is_empty() {
+        &default_step
+    } else {
+        &program.solve_steps
+    };
+    let mut reports = Vec::new();
+    let mut previous: Option<WarmValues> = warm.cloned();
+    let mut last: Option<(Shooting, SqpResult, SolveConfig)> = None;
+    let mut iterations = 0;
+    for step in steps {
+        let mut config = base.clone();
+        for s in &step.settings {
+            config
+                .set(&s.key, &s.value)
+                .map_err(|m| Diagnostic::error("E1120", m).with_primary(s.span, "this setting"))?;
+        }
+        let integrator = config.integrator();
+        let mut shooting = build(program, library, &config, &step.without, &integrator)?;
+        let mut x0 = shooting.initial_point();
+        if let Some(values) = &previous {
+            warm::apply(shooting.plan(), values, &mut x0);
+            shooting.set_initial_point(x0.clone());
+        }
+        if steps.len() > 1 {
+            let _ = writeln!(
+                log,
+                "\nstep `{}`{}",
+                step.name,
+                if step.without.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (without {})", step.without.join(", "))
+                }
+            );
+        }
+        let start = StartPoint {
+            x: x0,
+            constraint_multipliers: None,
+            bound_multipliers: None,
+        };
+        let result = sqp::solve_from(&mut shooting, &config.sqp, Some(&start), log);
+        iterations += result.iterations;
+        reports.push(StepReport {
+            name: step.name.clone(),
+            status: result.status.clone(),
+            iterations: result.iterations,
+            objective: sign * result.objective,
+        });
+        if result.x.iter().all(|v| v.is_finite()) {
+            previous = Some(warm::by_label(shooting.plan(), &result.x));
+        }
+        last = Some((shooting, result, config));
+    }
+    let Some((mut shooting, result, config)) = last else {
+        return Err(Diagnostic::error(
+            "E1121",
+            "the mission has no solve step".to_string(),
+        ));
+    };
+    let x = if result.x.iter().all(|v| v.is_finite()) {
+        result.x.clone()
+    } else {
+        shooting.initial_point()
+    };
+    let outputs = evaluate_outputs(program, library, &shooting, &x)?;
+    // Verification on the same layout with tight tolerances.
+    let last_step = steps.last().map(|s| s.without.clone()).unwrap_or_default();
+    let tight = IntegratorChoice::Dopri5 {
+        rtol: 1e-12,
+        atol: 1e-12,
+        max_steps: 1_000_000,
+    };
+    let verification = match build(program, library, &config, &last_step, &tight) {
+        Ok(mut t) => verify::verify(&mut t, &x, config.verify_tolerance),
+        Err(d) => VerifyReport {
+            passed: false,
+            max_violation: f64::INFINITY,
+            tolerance: config.verify_tolerance,
+            worst: Vec::new(),
+            message: format!("verification could not be set up: {}", d.message),
+        },
+    };
+    let _ = &mut shooting;
+    Ok(MissionOutcome {
+        objective: sign * result.objective,
+        steps: reports,
+        result,
+        shooting,
+        sign,
+        outputs,
+        verification,
+        iterations,
+    })
+}
+
+/// The mission's `output` values at `x`, in their declared units (NaN where one cannot be
+/// evaluated).
+pub fn evaluate_outputs(
+    program: &Program,
+    library: &BuiltinLibrary,
+    shooting: &Shooting,
+    x: &[f64],
+) -> Result<Vec<(String, f64, String)>, Diagnostic> {
+    if program.outputs.is_empty() {
+        return Ok(Vec::new());
+    }
+    let items: Vec<MissionItem> = program
+        .outputs
+        .iter()
+        .map(|o| MissionItem {
+            expr: &o.expr,
+            at: None,
+            name: o.name.clone(),
+        })
+        .collect();
+    let tape = lower::lower_mission(program, &items, library)?;
+    let plan = shooting.plan();
+    let mut plan_of_phase = vec![usize::MAX; program.phases.len()];
+    for (i, p) in plan.phases.iter().enumerate() {
+        plan_of_phase[p.phase] = i;
+    }
+    let mut inputs = Vec::with_capacity(tape.inputs.len());
+    for input in &tape.inputs {
+        inputs.push(
+            mission_input_affine(input, &plan.phases, &plan_of_phase, &plan.param_vars)?.eval(x),
+        );
+    }
+    let mut ws = crate::tape::TapeWorkspace::new(&tape.tape);
+    let mut values = vec![f64::NAN; tape.tape.n_outputs()];
+    if tape.tape.eval(&mut ws, &inputs, &mut values).is_err() {
+        // One failing output must not hide the others: evaluate them one by one.
+        for (k, item) in items.iter().enumerate() {
+            let single = lower::lower_mission(program, std::slice::from_ref(item), library)?;
+            let ins: Vec<f64> = single
+                .inputs
+                .iter()
+                .map(|i| {
+                    mission_input_affine(i, &plan.phases, &plan_of_phase, &plan.param_vars)
+                        .map(|a| a.eval(x))
+                })
+                .collect::<Result<_, _>>()?;
+            let mut w = crate::tape::TapeWorkspace::new(&single.tape);
+            let mut v = [f64::NAN];
+            values[k] = match single.tape.eval(&mut w, &ins, &mut v) {
+                Ok(()) => v[0],
+                Err(_) => f64::NAN,
+            };
+        }
+    }
+    Ok(program
+        .outputs
+        .iter()
+        .zip(values)
+        .map(|(o, v)| (o.name.clone(), v / o.si_factor, o.unit_text.clone()))
+        .collect())
+}

@@ -1,0 +1,131 @@
+//! A-posteriori verification of a solution: single shooting through the whole phase graph
+//! with the optimal controls at tight integrator tolerances, then every row of the NLP
+//! evaluated on the re-integrated trajectory. Reports the largest violations unscaled, in the
+//! rows' units, and whether each is within `verify.tolerance` times the row's scale.
+//!
+//! A row's scale is its nominal value when it has one (continuity, link and copy rows: the
+//! state's nominal), otherwise the largest of 1 and its finite bounds; a node gap's scale is the
+//! state's nominal value. Knows nothing of reports or files.
+
+use crate::nlp::{Nlp, RowLabel};
+use crate::transcribe::Shooting;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violation {
+    pub label: RowLabel,
+    /// Unscaled violation, in `label.unit`.
+    pub value: f64,
+    /// The scale the tolerance is relative to.
+    pub scale: f64,
+    /// Absolute time where it sits, when known.
+    pub time: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct VerifyReport {
+    pub passed: bool,
+    /// Largest violation relative to its scale (dimensionless).
+    pub max_violation: f64,
+    pub tolerance: f64,
+    /// The worst violations, largest relative first (at most ten).
+    pub worst: Vec<Violation>,
+    pub message: String,
+}
+
+fn row_scale(nominal: Option<f64>, lo: f64, hi: f64) -> f64 {
+    nominal.unwrap_or_else(|| {
+        [1.0, lo.abs(), hi.abs()]
+            .into_iter()
+            .filter(|v| v.is_finite())
+            .fold(1.0, f64::max)
+    })
+}
+
+/// Verifies `x` on `tight`, an NLP of the same layout built with tight integrator tolerances.
+pub fn verify(tight: &mut Shooting, x: &[f64], tolerance: f64) -> VerifyReport {
+    let (xv, gaps) = match tight.reintegrate(x) {
+        Ok(r) => r,
+        Err(e) => {
+            return VerifyReport {
+                passed: false,
+                max_violation: f64::INFINITY,
+                tolerance,
+                worst: Vec::new(),
+                message: format!("the re-integration failed: {}", e.message),
+            }
+        }
+    };
+    let mut g = vec![0.0; tight.n_cons()];
+    if let Err(e) = tight.eval_functions(&xv, &mut g) {
+        return VerifyReport {
+            passed: false,
+            max_violation: f64::INFINITY,
+            tolerance,
+            worst: Vec::new(),
+            message: format!(
+                "the re-integrated trajectory cannot be evaluated: {}",
+                e.message
+            ),
+        };
+    }
+    let (lo, hi) = tight.con_bounds();
+    let nominal = tight.con_nominal();
+    let labels = tight.con_labels();
+    let var_labels = tight.var_labels();
+    let var_nominal = tight.var_nominal();
+    let mut all: Vec<Violation> = Vec::new();
+    for r in 0..g.len() {
+        let v = (lo[r] - g[r]).max(g[r] - hi[r]).max(0.0);
+        if v > 0.0 {
+            all.push(Violation {
+                label: labels[r].clone(),
+                value: v,
+                scale: row_scale(nominal[r], lo[r], hi[r]),
+                time: None,
+            });
+        }
+    }
+    for (var, gap) in gaps {
+        if gap > 0.0 {
+            let mut label = var_labels[var].clone();
+            label.name = format!(
+                "continuity of {} (re-integrated minus node value)",
+                label.name
+            );
+            all.push(Violation {
+                label,
+                value: gap,
+                scale: var_nominal[var],
+                time: None,
+            });
+        }
+    }
+    all.sort_by(|a, b| (b.value / b.scale).total_cmp(&(a.value / a.scale)));
+    let max_violation = all.first().map_or(0.0, |v| v.value / v.scale);
+    let passed = max_violation <= tolerance;
+    let message = match all.first() {
+        None => "no violation".to_string(),
+        Some(w) => format!(
+            "largest violation {:.3e} {} ({}{}{}), {:.2e} of its scale {:.3e}",
+            w.value,
+            w.label.unit,
+            if w.label.phase.is_empty() {
+                String::new()
+            } else {
+                format!("phase {} ", w.label.phase)
+            },
+            w.label.node.map_or(String::new(), |n| format!("node {n} ")),
+            w.label.name,
+            w.value / w.scale,
+            w.scale
+        ),
+    };
+    all.truncate(10);
+    VerifyReport {
+        passed,
+        max_violation,
+        tolerance,
+        worst: all,
+        message,
+    }
+}
