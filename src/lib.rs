@@ -3,10 +3,10 @@
 //! The pipeline, one module per stage, data flowing forward only:
 //! `syntax` (parse) → `check` (names, dimensions; produces `ir`) → `lower` (IR → expression
 //! DAG) → `tape` (AD tapes) → `transcribe` (multiple-shooting NLP, using `integrate`) →
-//! `sqp` (solve, QPs in Clarabel) → `report` (to come). `diag` is the shared diagnostic type, `nlp` the
-//! contract between transcription and solver, `builtins` the Rust-implemented functions
-//! (atmosphere, coast distance). `cli` owns the terminal and the files; the library does no IO
-//! beyond what its API is for.
+//! `sqp` (solve, QPs in Clarabel) → `report` (summary, JSON, CSV, SVG). `diag` is the shared
+//! diagnostic type, `nlp` the contract between transcription and solver, `builtins` the
+//! Rust-implemented functions (atmosphere, coast distance). `cli` owns the terminal and the
+//! files; the library does no IO beyond what its API is for.
 
 pub mod builtins;
 pub mod check;
@@ -16,6 +16,7 @@ pub mod integrate;
 pub mod ir;
 pub mod lower;
 pub mod nlp;
+pub mod report;
 pub mod solve;
 pub mod sqp;
 pub mod syntax;

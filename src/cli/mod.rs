@@ -1,6 +1,8 @@
 //! Command-line interface: argument parsing (clap derive), reading files, rendering
 //! diagnostics (colour on a terminal, plain when piped), exit codes. The only module that
-//! touches the terminal.
+//! touches the terminal; result files are written by `output` (atomically).
+
+pub mod output;
 
 use crate::check::{self, CheckOptions, StdlibSource};
 use crate::diag::{self, SourceMap};
@@ -96,6 +98,18 @@ pub fn builtin_library(options: &CheckOptions) -> Result<crate::builtins::Builti
     };
     crate::builtins::BuiltinLibrary::new(Some(&field))
         .map_err(|e| format!("stdlib/data/coast_field.bin: {e}"))
+}
+
+/// The coastlines drawn under ground tracks, from the stdlib (embedded, or the `OCP_STDLIB`
+/// directory): `stdlib/data/coast_lines.json`.
+pub fn coast_lines(options: &CheckOptions) -> Result<crate::report::CoastLines, String> {
+    let bytes = match crate::check::stdlib::read(&options.stdlib, "data/coast_lines.json") {
+        Some(Ok(bytes)) => bytes,
+        Some(Err(e)) => return Err(format!("cannot read stdlib/data/coast_lines.json: {e}")),
+        None => return Err("stdlib/data/coast_lines.json is missing".into()),
+    };
+    crate::report::CoastLines::from_json(&bytes)
+        .map_err(|e| format!("stdlib/data/coast_lines.json: {e}"))
 }
 
 /// A one-line summary of a checked program.

@@ -1,0 +1,886 @@
+//! The solution of a mission as plain data: what `ocp solve` fills in and every report renders
+//! (JSON, CSV, SVG, the terminal summary), and what `--warm-start` reads back.
+//!
+//! Owns the data types and their serde form, which is a contract (docs/solution-format.md):
+//! fields are only ever added, never renamed or removed. Named collections (phases, states,
+//! parameters, outputs) are `Vec`s in mission order and serialise as JSON objects keyed by
+//! name in that order. Non-finite numbers serialise as `null` (JSON has no NaN or infinity)
+//! and read back as NaN; `Solution::non_finite_numbers` lists where they were, and the JSON
+//! document repeats that list so a reader knows why a number is missing.
+//!
+//! Knows nothing of the transcription or the solver internals: values arrive in SI, already
+//! labelled. Does no IO and no text layout (that is `json`, `csv`, `plot`, `summary`).
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::ser::{SerializeMap, SerializeStruct, Serializer};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Written as the top-level `format_version` of every solution document; a reader accepts any
+/// version (fields are only added), so this only tells a human what to expect.
+pub const SOLUTION_FORMAT_VERSION: u32 = 1;
+
+/// At most this many non-finite numbers are listed by path in a JSON document (the count is
+/// always exact): a trajectory full of NaN should not double the file's size.
+pub const NON_FINITE_LISTED: usize = 100;
+
+/// The status words of `Solution::status` and `StepSummary::status`. Strings, not an enum, so
+/// that a solution written by a newer `ocp` with a new status still reads back.
+pub mod status {
+    use crate::sqp::SqpStatus;
+
+    /// The KKT conditions hold at the requested tolerances.
+    pub const CONVERGED: &str = "converged";
+    /// The KKT conditions hold at the acceptable (looser) level.
+    pub const ACCEPTABLE: &str = "acceptable";
+    /// The solver found a point of locally least infeasibility: the constraints cannot be met.
+    pub const INFEASIBLE: &str = "infeasible";
+    /// The iteration limit was reached.
+    pub const MAX_ITERATIONS: &str = "max_iterations";
+    /// The wall-time limit was reached.
+    pub const TIME_LIMIT: &str = "time_limit";
+    /// No step decreased the merit function.
+    pub const LINE_SEARCH_FAILURE: &str = "line_search_failure";
+    /// The QP solver failed on a subproblem.
+    pub const QP_FAILURE: &str = "qp_failure";
+    /// A function or derivative could not be evaluated (NaN, integrator failure, table range).
+    pub const EVALUATION_ERROR: &str = "evaluation_error";
+    /// The problem data were inconsistent; nothing was solved.
+    pub const INVALID_PROBLEM: &str = "invalid_problem";
+    /// A solve step was not run (an earlier step failed).
+    pub const NOT_RUN: &str = "not_run";
+
+    /// True for the statuses whose point is a (local) solution: `converged`, `acceptable`.
+    pub fn is_success(status: &str) -> bool {
+        status == CONVERGED || status == ACCEPTABLE
+    }
+
+    /// The status word of an SQP outcome; the detail (QP status, evaluation message) belongs
+    /// in the solution's `message`, e.g. from `SqpStatus`'s `Display`.
+    pub fn from_sqp(status: &SqpStatus) -> &'static str {
+        match status {
+            SqpStatus::Converged => CONVERGED,
+            SqpStatus::Acceptable => ACCEPTABLE,
+            SqpStatus::LocallyInfeasible => INFEASIBLE,
+            SqpStatus::IterationLimit => MAX_ITERATIONS,
+            SqpStatus::TimeLimit => TIME_LIMIT,
+            SqpStatus::LineSearchFailure => LINE_SEARCH_FAILURE,
+            SqpStatus::QpFailure(_) => QP_FAILURE,
+            SqpStatus::EvaluationError(_) => EVALUATION_ERROR,
+            SqpStatus::InvalidProblem(_) => INVALID_PROBLEM,
+        }
+    }
+}
+
+/// A solved (or best-effort) mission. All values SI unless a field says otherwise.
+#[derive(Clone, Debug, PartialEq, Default, Deserialize)]
+#[serde(from = "SolutionWire")]
+pub struct Solution {
+    /// The mission's source file, as given on the command line.
+    pub mission: String,
+    /// One of the `status` words (`converged`, `infeasible`, ...).
+    pub status: String,
+    /// A sentence for the user about how the solve ended (may be empty).
+    pub message: String,
+    /// The cost expression's value as written: the maximum for a maximisation.
+    pub objective: f64,
+    /// SI unit text of the objective (`kg`), `1` or empty when dimensionless.
+    pub objective_unit: String,
+    /// `minimize`, `maximize`, or `none` for a mission without a cost (a feasibility problem).
+    pub sense: String,
+    /// SQP iterations, summed over the solve steps.
+    pub iterations: usize,
+    /// One entry per solve step, in the order they ran.
+    pub steps: Vec<StepSummary>,
+    /// Phases in mission order (`Program::phase_order`: predecessors first).
+    pub phases: Vec<PhaseSolution>,
+    /// Mission parameters: value in SI, `unit` the SI unit text.
+    pub parameters: Vec<NamedValue>,
+    /// Declared outputs: value in the output's declared unit, `unit` as written (`kg`, `deg`).
+    pub outputs: Vec<NamedValue>,
+    /// Constraint values, bounds and multipliers at the solution.
+    pub constraints: Vec<ConstraintReport>,
+    /// The independent check of the solution (dense re-integration and constraint evaluation).
+    pub verification: Verification,
+}
+
+/// One solve step (a continuation stage, e.g. `without splash` then the full problem).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct StepSummary {
+    pub name: String,
+    /// One of the `status` words.
+    pub status: String,
+    #[serde(default)]
+    pub message: String,
+    pub iterations: usize,
+    /// The objective as written at the end of the step.
+    #[serde(with = "number")]
+    pub objective: f64,
+}
+
+/// A name, a value and its unit: parameters (SI) and outputs (declared unit).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct NamedValue {
+    pub name: String,
+    pub value: f64,
+    /// Unit text; `1` or empty when dimensionless.
+    pub unit: String,
+}
+
+/// How a human wants to read a quantity stored in SI: the declared unit of a state (`deg`,
+/// `km`). Display value = SI value / `si_factor`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DisplayUnit {
+    /// Unit text as written (`deg`).
+    pub unit: String,
+    /// SI value of one `unit` (π/180 for `deg`, 1000 for `km`).
+    #[serde(with = "number")]
+    pub si_factor: f64,
+}
+
+/// One phase of the solved trajectory.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct PhaseSolution {
+    /// The phase's name: the key of its entry in `phases`, not repeated inside.
+    #[serde(skip)]
+    pub name: String,
+    /// The model it instantiates.
+    pub model: String,
+    /// The phase it follows or branches from; `None` for a root phase.
+    pub predecessor: Option<String>,
+    /// `after` or `branch`; `None` for a root phase.
+    pub link: Option<String>,
+    /// Start and end time [s].
+    #[serde(with = "number")]
+    pub t_start: f64,
+    #[serde(with = "number")]
+    pub t_end: f64,
+    /// The dense trajectory's times [s] (shooting nodes and interior points, increasing);
+    /// every series in `states` and `controls` has one value per time.
+    #[serde(with = "numbers")]
+    pub times: Vec<f64>,
+    /// One series per model state, in model order.
+    #[serde(with = "keyed")]
+    pub states: Vec<Series>,
+    /// One series per model control, in model order.
+    #[serde(with = "keyed")]
+    pub controls: Vec<Series>,
+    /// The shooting nodes: what a warm start needs.
+    pub nodes: NodeValues,
+    /// The control parametrisation, one entry per control, in model order.
+    #[serde(with = "keyed")]
+    pub control_knots: Vec<ControlKnots>,
+}
+
+impl PhaseSolution {
+    /// Duration [s].
+    pub fn duration(&self) -> f64 {
+        self.t_end - self.t_start
+    }
+}
+
+/// A state or control along the dense trajectory.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Series {
+    /// The key of its entry, not repeated inside.
+    #[serde(skip)]
+    pub name: String,
+    /// SI unit text (`m`, `m/s`, `kg`, `rad`); `1` when dimensionless.
+    pub unit: String,
+    /// How to show it (the declared unit), if not SI. Plots and the summary use it; JSON and
+    /// CSV values stay SI. Angles in `rad` without a hint are shown in degrees.
+    #[serde(default)]
+    pub display: Option<DisplayUnit>,
+    /// SI values, one per entry of the phase's `times`.
+    #[serde(with = "numbers")]
+    pub values: Vec<f64>,
+}
+
+/// The shooting nodes of a phase.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct NodeValues {
+    /// Normalised times τ ∈ [0, 1] of the nodes, increasing.
+    #[serde(with = "numbers")]
+    pub tau: Vec<f64>,
+    /// Node states (SI), one list per state in model order, one value per node.
+    #[serde(with = "keyed")]
+    pub states: Vec<NodeSeries>,
+}
+
+/// One state's values at the shooting nodes.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct NodeSeries {
+    #[serde(skip)]
+    pub name: String,
+    #[serde(with = "numbers")]
+    pub values: Vec<f64>,
+}
+
+/// One control's parametrisation in normalised time.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControlKnots {
+    #[serde(skip)]
+    pub name: String,
+    /// SI unit text.
+    pub unit: String,
+    /// `constant`: `tau` holds the n + 1 segment boundaries and `values` the n segment values.
+    /// `linear`: `tau` holds the knots and `values` the value at each knot.
+    pub kind: String,
+    #[serde(with = "numbers")]
+    pub tau: Vec<f64>,
+    /// SI values.
+    #[serde(with = "numbers")]
+    pub values: Vec<f64>,
+}
+
+/// The `kind` of a constant (piecewise-constant) control.
+pub const CONTROL_CONSTANT: &str = "constant";
+/// The `kind` of a linear (piecewise-linear, continuous) control.
+pub const CONTROL_LINEAR: &str = "linear";
+
+/// A constraint at the solution: `lower <= value <= upper`.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ConstraintReport {
+    /// The phase it belongs to; empty for a mission-level constraint.
+    pub phase: String,
+    /// Its name in the mission (`splash`, `final perigee_alt`).
+    pub name: String,
+    /// `event`, `path`, `bound` (a node bound on a state), `mission`, or another word a
+    /// later `ocp` adds.
+    pub kind: String,
+    /// The shooting node (path constraints and node bounds), `None` for events and mission
+    /// constraints.
+    pub node: Option<usize>,
+    /// Value [SI].
+    #[serde(with = "number")]
+    pub value: f64,
+    /// Bounds [SI]; `None` (JSON `null`) when that side is open. An infinite bound given here
+    /// is written as `null` too, which is the same thing.
+    #[serde(with = "optional_number")]
+    pub lower: Option<f64>,
+    #[serde(with = "optional_number")]
+    pub upper: Option<f64>,
+    /// SI unit text of `value` and the bounds.
+    pub unit: String,
+    /// How to show value and bounds (the unit the bound was written in), if not SI.
+    #[serde(default)]
+    pub display: Option<DisplayUnit>,
+    /// True when the value is at a bound (always for an equality).
+    pub active: bool,
+    /// d(objective as written) / d(active bound), in `multiplier_unit`: how much the objective
+    /// changes per unit increase of the bound that holds. `None` when inactive or unknown.
+    #[serde(with = "optional_number")]
+    pub multiplier: Option<f64>,
+    /// Objective unit per constraint unit, both SI (`kg/m`): see `quotient_unit`.
+    pub multiplier_unit: String,
+    /// Source line of the declaration, when it came from source.
+    pub line: Option<usize>,
+}
+
+/// The independent check of a solution.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Verification {
+    /// True when `max_violation <= tolerance`.
+    pub passed: bool,
+    /// The largest violation in the verifier's measure (each violation scaled by its
+    /// constraint's nominal value, so dimensionless); `worst` has the physical values.
+    #[serde(with = "number")]
+    pub max_violation: f64,
+    /// The threshold `max_violation` was compared with.
+    #[serde(with = "number")]
+    pub tolerance: f64,
+    /// What was checked, or why verification could not run (may be empty).
+    #[serde(default)]
+    pub message: String,
+    /// The largest violations, largest first, in physical units.
+    pub worst: Vec<Violation>,
+}
+
+/// One violated (or nearly violated) constraint found by verification.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Violation {
+    /// Phase name; empty for a mission-level constraint.
+    pub phase: String,
+    pub name: String,
+    pub node: Option<usize>,
+    /// Time of the violation [s], when it is a point in a phase.
+    #[serde(with = "optional_number")]
+    pub time: Option<f64>,
+    /// Amount of violation [SI, `unit`].
+    #[serde(with = "number")]
+    pub value: f64,
+    pub unit: String,
+}
+
+/// A non-finite number found in a solution: where, and what it was.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NonFinite {
+    /// A path such as `objective`, `phases.boost.states.m.values[3]`, `constraints[2].value`.
+    pub path: String,
+    pub value: f64,
+}
+
+/// Unit text of `numerator / denominator` for multipliers (`kg` per `m` → `kg/m`):
+/// a dimensionless side (`1` or empty) drops out, a compound denominator gets parentheses.
+pub fn quotient_unit(numerator: &str, denominator: &str) -> String {
+    let dimensionless = |u: &str| u.is_empty() || u == "1";
+    let needs_parentheses = |u: &str| u.contains('/') || u.contains('*');
+    let denominator = if needs_parentheses(denominator) {
+        format!("({denominator})")
+    } else {
+        denominator.to_string()
+    };
+    match (dimensionless(numerator), dimensionless(&denominator)) {
+        (true, true) => "1".to_string(),
+        (false, true) => numerator.to_string(),
+        (true, false) => format!("1/{denominator}"),
+        (false, false) => format!("{numerator}/{denominator}"),
+    }
+}
+
+/// The unit and factor to show a quantity in: its hint when usable (a finite, positive
+/// factor), degrees for an SI angle in `rad`, else the SI unit itself. Shown value = SI value
+/// / factor. Plots and the summary use this; JSON and CSV stay SI.
+pub fn display_unit(si_unit: &str, hint: Option<&DisplayUnit>) -> (String, f64) {
+    match hint {
+        Some(hint) if hint.si_factor.is_finite() && hint.si_factor > 0.0 => {
+            (hint.unit.clone(), hint.si_factor)
+        }
+        _ if si_unit == "rad" => ("deg".to_string(), std::f64::consts::PI / 180.0),
+        _ => (si_unit.to_string(), 1.0),
+    }
+}
+
+impl Series {
+    /// `display_unit` of this series.
+    pub fn display_unit(&self) -> (String, f64) {
+        display_unit(&self.unit, self.display.as_ref())
+    }
+}
+
+impl Solution {
+    /// Every non-finite number, in document order. Open bounds (±inf) are not listed: `null`
+    /// is their meaning.
+    pub fn non_finite_numbers(&self) -> Vec<NonFinite> {
+        let mut found = Vec::new();
+        let mut check = |value: f64, path: &dyn Fn() -> String| {
+            if !value.is_finite() {
+                found.push(NonFinite {
+                    path: path(),
+                    value,
+                });
+            }
+        };
+        check(self.objective, &|| "objective".into());
+        for (i, step) in self.steps.iter().enumerate() {
+            check(step.objective, &|| format!("steps[{i}].objective"));
+        }
+        for phase in &self.phases {
+            let p = &phase.name;
+            check(phase.t_start, &|| format!("phases.{p}.t_start"));
+            check(phase.t_end, &|| format!("phases.{p}.t_end"));
+            for (k, &t) in phase.times.iter().enumerate() {
+                check(t, &|| format!("phases.{p}.times[{k}]"));
+            }
+            for (group, list) in [("states", &phase.states), ("controls", &phase.controls)] {
+                for series in list {
+                    let s = &series.name;
+                    if let Some(display) = &series.display {
+                        check(display.si_factor, &|| {
+                            format!("phases.{p}.{group}.{s}.display.si_factor")
+                        });
+                    }
+                    for (k, &v) in series.values.iter().enumerate() {
+                        check(v, &|| format!("phases.{p}.{group}.{s}.values[{k}]"));
+                    }
+                }
+            }
+            for (k, &t) in phase.nodes.tau.iter().enumerate() {
+                check(t, &|| format!("phases.{p}.nodes.tau[{k}]"));
+            }
+            for series in &phase.nodes.states {
+                let s = &series.name;
+                for (k, &v) in series.values.iter().enumerate() {
+                    check(v, &|| format!("phases.{p}.nodes.states.{s}[{k}]"));
+                }
+            }
+            for knots in &phase.control_knots {
+                let s = &knots.name;
+                for (k, &t) in knots.tau.iter().enumerate() {
+                    check(t, &|| format!("phases.{p}.control_knots.{s}.tau[{k}]"));
+                }
+                for (k, &v) in knots.values.iter().enumerate() {
+                    check(v, &|| format!("phases.{p}.control_knots.{s}.values[{k}]"));
+                }
+            }
+        }
+        for parameter in &self.parameters {
+            check(parameter.value, &|| {
+                format!("parameters.{}", parameter.name)
+            });
+        }
+        for output in &self.outputs {
+            check(output.value, &|| format!("outputs.{}", output.name));
+        }
+        for (i, c) in self.constraints.iter().enumerate() {
+            check(c.value, &|| format!("constraints[{i}].value"));
+            // An infinite bound is an open side; only NaN is a defect there.
+            for (side, bound) in [("lower", c.lower), ("upper", c.upper)] {
+                if let Some(b) = bound.filter(|b| b.is_nan()) {
+                    check(b, &|| format!("constraints[{i}].{side}"));
+                }
+            }
+            if let Some(m) = c.multiplier {
+                check(m, &|| format!("constraints[{i}].multiplier"));
+            }
+            if let Some(display) = &c.display {
+                check(display.si_factor, &|| {
+                    format!("constraints[{i}].display.si_factor")
+                });
+            }
+        }
+        let v = &self.verification;
+        check(v.max_violation, &|| "verification.max_violation".into());
+        check(v.tolerance, &|| "verification.tolerance".into());
+        for (i, w) in v.worst.iter().enumerate() {
+            check(w.value, &|| format!("verification.worst[{i}].value"));
+            if let Some(t) = w.time {
+                check(t, &|| format!("verification.worst[{i}].time"));
+            }
+        }
+        found
+    }
+
+    /// Inconsistent shapes a reader must not trust (a series shorter than `times`, knots
+    /// without values, duplicate names), one message per problem; empty when consistent.
+    pub fn shape_problems(&self) -> Vec<String> {
+        let mut problems = Vec::new();
+        let mut phase_names = std::collections::BTreeSet::new();
+        for phase in &self.phases {
+            let p = &phase.name;
+            if !phase_names.insert(p.as_str()) {
+                problems.push(format!("phase `{p}` appears twice"));
+            }
+            let n = phase.times.len();
+            for (group, list) in [("state", &phase.states), ("control", &phase.controls)] {
+                for series in list {
+                    if series.values.len() != n {
+                        problems.push(format!(
+                            "phase `{p}`: {group} `{}` has {} values for {n} times",
+                            series.name,
+                            series.values.len()
+                        ));
+                    }
+                }
+            }
+            let n_nodes = phase.nodes.tau.len();
+            for series in &phase.nodes.states {
+                if series.values.len() != n_nodes {
+                    problems.push(format!(
+                        "phase `{p}`: node state `{}` has {} values for {n_nodes} nodes",
+                        series.name,
+                        series.values.len()
+                    ));
+                }
+            }
+            for knots in &phase.control_knots {
+                let expected_tau = match knots.kind.as_str() {
+                    CONTROL_CONSTANT => Some(knots.values.len() + 1),
+                    CONTROL_LINEAR => Some(knots.values.len()),
+                    _ => None,
+                };
+                if let Some(expected) = expected_tau {
+                    if knots.tau.len() != expected {
+                        problems.push(format!(
+                            "phase `{p}`: {} control `{}` has {} knots for {} values",
+                            knots.kind,
+                            knots.name,
+                            knots.tau.len(),
+                            knots.values.len()
+                        ));
+                    }
+                }
+            }
+        }
+        problems
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Serialisation. `Solution` is written by hand (field order fixed here, parameter and output
+// maps split into values and units, the non-finite list appended) and read through
+// `SolutionWire`, the same fields as plain derivable data.
+
+impl Serialize for Solution {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let non_finite = self.non_finite_numbers();
+        let mut doc = serializer.serialize_struct("Solution", 18)?;
+        doc.serialize_field("format_version", &SOLUTION_FORMAT_VERSION)?;
+        doc.serialize_field("mission", &self.mission)?;
+        doc.serialize_field("status", &self.status)?;
+        doc.serialize_field("message", &self.message)?;
+        doc.serialize_field("objective", &Number(self.objective))?;
+        doc.serialize_field("objective_unit", &self.objective_unit)?;
+        doc.serialize_field("sense", &self.sense)?;
+        doc.serialize_field("iterations", &self.iterations)?;
+        doc.serialize_field("steps", &self.steps)?;
+        doc.serialize_field("phases", &KeyedRef(&self.phases))?;
+        doc.serialize_field("parameters", &ValuesByName(&self.parameters))?;
+        doc.serialize_field("parameter_units", &UnitsByName(&self.parameters))?;
+        doc.serialize_field("outputs", &ValuesByName(&self.outputs))?;
+        doc.serialize_field("output_units", &UnitsByName(&self.outputs))?;
+        doc.serialize_field("constraints", &self.constraints)?;
+        doc.serialize_field("verification", &self.verification)?;
+        doc.serialize_field("non_finite", &NonFiniteList(&non_finite))?;
+        doc.end()
+    }
+}
+
+/// The document as read: what `Solution` serialises to, in derivable form. Unknown fields
+/// (from a newer `ocp`) are ignored; missing optional sections default to empty.
+#[derive(Deserialize)]
+struct SolutionWire {
+    #[serde(default)]
+    mission: String,
+    status: String,
+    #[serde(default)]
+    message: String,
+    #[serde(with = "number")]
+    objective: f64,
+    #[serde(default)]
+    objective_unit: String,
+    #[serde(default)]
+    sense: String,
+    iterations: usize,
+    #[serde(default)]
+    steps: Vec<StepSummary>,
+    #[serde(with = "keyed")]
+    phases: Vec<PhaseSolution>,
+    parameters: OrderedMap<Number>,
+    #[serde(default)]
+    parameter_units: OrderedMap<String>,
+    #[serde(default)]
+    outputs: OrderedMap<Number>,
+    #[serde(default)]
+    output_units: OrderedMap<String>,
+    #[serde(default)]
+    constraints: Vec<ConstraintReport>,
+    verification: Verification,
+}
+
+impl From<SolutionWire> for Solution {
+    fn from(wire: SolutionWire) -> Solution {
+        let join = |values: OrderedMap<Number>, units: OrderedMap<String>| -> Vec<NamedValue> {
+            values
+                .0
+                .into_iter()
+                .map(|(name, Number(value))| {
+                    let unit = units
+                        .0
+                        .iter()
+                        .find(|(n, _)| *n == name)
+                        .map(|(_, u)| u.clone())
+                        .unwrap_or_default();
+                    NamedValue { name, value, unit }
+                })
+                .collect()
+        };
+        Solution {
+            mission: wire.mission,
+            status: wire.status,
+            message: wire.message,
+            objective: wire.objective,
+            objective_unit: wire.objective_unit,
+            sense: wire.sense,
+            iterations: wire.iterations,
+            steps: wire.steps,
+            phases: wire.phases,
+            parameters: join(wire.parameters, wire.parameter_units),
+            outputs: join(wire.outputs, wire.output_units),
+            constraints: wire.constraints,
+            verification: wire.verification,
+        }
+    }
+}
+
+/// An f64 that serialises as `null` when non-finite and reads `null` back as NaN.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Number(f64);
+
+impl Serialize for Number {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        number::serialize(&self.0, serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Number {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Number, D::Error> {
+        number::deserialize(deserializer).map(Number)
+    }
+}
+
+/// `#[serde(with)]` for an f64: `null` when non-finite, `null` reads as NaN.
+mod number {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+        if value.is_finite() {
+            serializer.serialize_f64(*value)
+        } else {
+            serializer.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// `#[serde(with)]` for a list of f64: non-finite entries as `null`, read back as NaN.
+mod numbers {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(values: &[f64], serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(values.iter().map(|&v| Number(v)))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Number>::deserialize(deserializer)?
+            .into_iter()
+            .map(|Number(v)| v)
+            .collect())
+    }
+}
+
+/// `#[serde(with)]` for an optional f64: `None` and non-finite values as `null`, which reads
+/// back as `None` (for bounds, an infinite bound is an open one).
+mod optional_number {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(value: &Option<f64>, serializer: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(v) if v.is_finite() => serializer.serialize_some(v),
+            _ => serializer.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<f64>, D::Error> {
+        Option::<f64>::deserialize(deserializer)
+    }
+}
+
+/// Items serialised as the values of a JSON object keyed by their name (which they do not
+/// repeat inside).
+trait Keyed {
+    fn key(&self) -> &str;
+    fn set_key(&mut self, key: String);
+}
+
+macro_rules! keyed_by_name {
+    ($($t:ty),*) => {$(
+        impl Keyed for $t {
+            fn key(&self) -> &str {
+                &self.name
+            }
+            fn set_key(&mut self, key: String) {
+                self.name = key;
+            }
+        }
+    )*};
+}
+keyed_by_name!(PhaseSolution, Series, NodeSeries, ControlKnots);
+
+struct KeyedRef<'a, T>(&'a [T]);
+
+impl<T: Keyed + Serialize> Serialize for KeyedRef<'_, T> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for item in self.0 {
+            map.serialize_entry(item.key(), item)?;
+        }
+        map.end()
+    }
+}
+
+/// `#[serde(with)]` for a `Vec` of named items: a JSON object in list order.
+mod keyed {
+    use super::*;
+
+    pub fn serialize<S: Serializer, T: Keyed + Serialize>(
+        items: &[T],
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        KeyedRef(items).serialize(serializer)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, T: Keyed + Deserialize<'de>>(
+        deserializer: D,
+    ) -> Result<Vec<T>, D::Error> {
+        let map = OrderedMap::<T>::deserialize(deserializer)?;
+        Ok(map
+            .0
+            .into_iter()
+            .map(|(key, mut item)| {
+                item.set_key(key);
+                item
+            })
+            .collect())
+    }
+}
+
+/// A JSON object read in document order (serde_json's own map sorts its keys); a repeated key
+/// is an error, since names are unique in a mission.
+#[derive(Debug)]
+struct OrderedMap<V>(Vec<(String, V)>);
+
+impl<V> Default for OrderedMap<V> {
+    fn default() -> Self {
+        OrderedMap(Vec::new())
+    }
+}
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for OrderedMap<V> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct OrderedVisitor<V>(std::marker::PhantomData<V>);
+
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for OrderedVisitor<V> {
+            type Value = OrderedMap<V>;
+
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object keyed by name")
+            }
+
+            fn visit_map<A: MapAccess<'de>>(self, mut access: A) -> Result<Self::Value, A::Error> {
+                let mut entries: Vec<(String, V)> = Vec::new();
+                while let Some((key, value)) = access.next_entry::<String, V>()? {
+                    if entries.iter().any(|(k, _)| *k == key) {
+                        return Err(de::Error::custom(format!("`{key}` appears twice")));
+                    }
+                    entries.push((key, value));
+                }
+                Ok(OrderedMap(entries))
+            }
+        }
+
+        deserializer.deserialize_map(OrderedVisitor(std::marker::PhantomData))
+    }
+}
+
+struct ValuesByName<'a>(&'a [NamedValue]);
+
+impl Serialize for ValuesByName<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for item in self.0 {
+            map.serialize_entry(&item.name, &Number(item.value))?;
+        }
+        map.end()
+    }
+}
+
+struct UnitsByName<'a>(&'a [NamedValue]);
+
+impl Serialize for UnitsByName<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for item in self.0 {
+            map.serialize_entry(&item.name, &item.unit)?;
+        }
+        map.end()
+    }
+}
+
+/// `{"count": n, "listed": [{"path": ..., "value": "NaN" | "inf" | "-inf"}, ...]}`, at most
+/// `NON_FINITE_LISTED` listed.
+struct NonFiniteList<'a>(&'a [NonFinite]);
+
+impl Serialize for NonFiniteList<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        struct Entry<'a>(&'a NonFinite);
+        impl Serialize for Entry<'_> {
+            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                let mut entry = serializer.serialize_struct("NonFinite", 2)?;
+                entry.serialize_field("path", &self.0.path)?;
+                entry.serialize_field("value", &self.0.value.to_string())?;
+                entry.end()
+            }
+        }
+        let mut list = serializer.serialize_struct("NonFiniteList", 2)?;
+        list.serialize_field("count", &self.0.len())?;
+        let listed: Vec<Entry> = self.0.iter().take(NON_FINITE_LISTED).map(Entry).collect();
+        list.serialize_field("listed", &listed)?;
+        list.end()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quotient_units_read_naturally() {
+        assert_eq!(quotient_unit("kg", "m"), "kg/m");
+        assert_eq!(quotient_unit("kg", "1"), "kg");
+        assert_eq!(quotient_unit("1", "m"), "1/m");
+        assert_eq!(quotient_unit("", ""), "1");
+        assert_eq!(quotient_unit("kg", "W/m^2"), "kg/(W/m^2)");
+        assert_eq!(quotient_unit("", "kg*m"), "1/(kg*m)");
+    }
+
+    #[test]
+    fn non_finite_numbers_are_found_but_open_bounds_are_not() {
+        let mut solution = Solution {
+            objective: f64::NAN,
+            ..Solution::default()
+        };
+        solution.constraints.push(ConstraintReport {
+            value: 1.0,
+            lower: Some(f64::NEG_INFINITY),
+            upper: Some(f64::NAN),
+            ..ConstraintReport::default()
+        });
+        let found = solution.non_finite_numbers();
+        let paths: Vec<&str> = found.iter().map(|f| f.path.as_str()).collect();
+        assert_eq!(paths, ["objective", "constraints[0].upper"]);
+    }
+
+    #[test]
+    fn every_sqp_status_has_a_word() {
+        use crate::sqp::SqpStatus;
+        assert_eq!(status::from_sqp(&SqpStatus::Converged), "converged");
+        assert_eq!(
+            status::from_sqp(&SqpStatus::LocallyInfeasible),
+            "infeasible"
+        );
+        assert!(status::is_success(status::from_sqp(&SqpStatus::Acceptable)));
+        assert!(!status::is_success(status::from_sqp(
+            &SqpStatus::IterationLimit
+        )));
+    }
+
+    #[test]
+    fn shape_problems_name_the_series() {
+        let phase = PhaseSolution {
+            name: "boost".into(),
+            times: vec![0.0, 1.0],
+            states: vec![Series {
+                name: "m".into(),
+                unit: "kg".into(),
+                display: None,
+                values: vec![1.0],
+            }],
+            ..PhaseSolution::default()
+        };
+        let solution = Solution {
+            phases: vec![phase.clone(), phase],
+            ..Solution::default()
+        };
+        let problems = solution.shape_problems();
+        assert_eq!(problems.len(), 3, "{problems:?}");
+        assert!(problems[0].contains("state `m` has 1 values for 2 times"));
+        assert!(problems[1].contains("`boost` appears twice"));
+    }
+}
