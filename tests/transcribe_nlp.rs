@@ -41,15 +41,22 @@ fn derivative_error(nlp: &mut Shooting) -> f64 {
     let pattern = nlp.jacobian_pattern().clone();
     let mut grad = vec![0.0; n];
     let mut jac = vec![0.0; pattern.nnz()];
-    nlp.eval_derivatives(&x0, &mut grad, &mut jac).expect("derivatives at the guess");
+    nlp.eval_derivatives(&x0, &mut grad, &mut jac)
+        .expect("derivatives at the guess");
     let nominal = nlp.var_nominal();
     let mut worst: f64 = 0.0;
     let mut gp = vec![0.0; m];
     let mut gm = vec![0.0; m];
     let mut g0 = vec![0.0; m];
-    nlp.eval_functions(&x0, &mut g0).expect("the guess evaluates");
+    nlp.eval_functions(&x0, &mut g0)
+        .expect("the guess evaluates");
     // A continuity row is a difference of two states of the size of its nominal value.
-    let row_size: Vec<f64> = nlp.con_nominal().iter().zip(&g0).map(|(n, g)| n.unwrap_or(0.0).max(g.abs())).collect();
+    let row_size: Vec<f64> = nlp
+        .con_nominal()
+        .iter()
+        .zip(&g0)
+        .map(|(n, g)| n.unwrap_or(0.0).max(g.abs()))
+        .collect();
     // Central differences truncate like h^2 f''' and round off like eps |g| / h; a correct
     // derivative agrees at some step of a decade-spaced range, a wrong one at none.
     let steps = [1e-4, 1e-5, 1e-3, 1e-6];
@@ -64,9 +71,13 @@ fn derivative_error(nlp: &mut Shooting) -> f64 {
             let h = rel * nominal[v].max(x0[v].abs());
             let mut x = x0.clone();
             x[v] = x0[v] + h;
-            let fp = nlp.eval_functions(&x, &mut gp).expect("perturbed point evaluates");
+            let fp = nlp
+                .eval_functions(&x, &mut gp)
+                .expect("perturbed point evaluates");
             x[v] = x0[v] - h;
-            let fm = nlp.eval_functions(&x, &mut gm).expect("perturbed point evaluates");
+            let fm = nlp
+                .eval_functions(&x, &mut gm)
+                .expect("perturbed point evaluates");
             for r in 0..=m {
                 let (fd, exact, size) = if r == m {
                     ((fp - fm) / (2.0 * h), grad[v], 0.0)
@@ -90,7 +101,14 @@ fn derivative_error(nlp: &mut Shooting) -> f64 {
             if best_row[r] > 1e-5 {
                 let labels = nlp.con_labels();
                 let vl = nlp.var_labels();
-                let what = if r == m { "objective".to_string() } else { format!("row {r} ({} / {} node {:?})", labels[r].phase, labels[r].name, labels[r].node) };
+                let what = if r == m {
+                    "objective".to_string()
+                } else {
+                    format!(
+                        "row {r} ({} / {} node {:?})",
+                        labels[r].phase, labels[r].name, labels[r].node
+                    )
+                };
                 let exact = if r == m { grad[v] } else { dense[r] };
                 panic!(
                     "d {what} / d var {v} ({} node {:?}): analytic {exact}, finite differences {}",
@@ -104,7 +122,10 @@ fn derivative_error(nlp: &mut Shooting) -> f64 {
 }
 
 fn block_of(blocks: &[std::ops::Range<usize>], v: usize) -> usize {
-    blocks.iter().position(|b| b.contains(&v)).expect("every variable is in a block")
+    blocks
+        .iter()
+        .position(|b| b.contains(&v))
+        .expect("every variable is in a block")
 }
 
 /// Every nonlinear function (a group's integration and points, the mission tape) reads the
@@ -126,13 +147,27 @@ fn check_block_structure(nlp: &Shooting) {
         }
         let b0 = block_of(&blocks, vars[0]);
         for &v in &vars {
-            assert_eq!(block_of(&blocks, v), b0, "phase {} node {}: variable {v} outside its block", p.name, g.node);
+            assert_eq!(
+                block_of(&blocks, v),
+                b0,
+                "phase {} node {}: variable {v} outside its block",
+                p.name,
+                g.node
+            );
         }
     }
-    let mission: Vec<usize> = plan.mission.input_affine.iter().flat_map(|a| a.terms.iter().map(|t| t.0)).collect();
+    let mission: Vec<usize> = plan
+        .mission
+        .input_affine
+        .iter()
+        .flat_map(|a| a.terms.iter().map(|t| t.0))
+        .collect();
     if let Some(&first) = mission.first() {
         let b0 = block_of(&blocks, first);
-        assert!(mission.iter().all(|&v| block_of(&blocks, v) == b0), "the mission tape reads one block");
+        assert!(
+            mission.iter().all(|&v| block_of(&blocks, v) == b0),
+            "the mission tape reads one block"
+        );
     }
 }
 
@@ -142,7 +177,14 @@ fn check_labels(nlp: &Shooting) {
     }
     for (i, l) in nlp.con_labels().iter().enumerate() {
         assert!(!l.name.is_empty(), "row {i} has no label");
-        assert!(l.span.is_some() || l.name.contains("copy") || l.name.contains("integral") || l.name.contains("duration"), "row {i} ({}) has no source span", l.name);
+        assert!(
+            l.span.is_some()
+                || l.name.contains("copy")
+                || l.name.contains("integral")
+                || l.name.contains("duration"),
+            "row {i} ({}) has no source span",
+            l.name
+        );
     }
 }
 

@@ -3,6 +3,7 @@
 //! touches the terminal; result files are written by `output` (atomically).
 
 pub mod output;
+pub mod solve;
 
 use crate::check::{self, CheckOptions, StdlibSource};
 use crate::diag::{self, SourceMap};
@@ -40,6 +41,32 @@ enum Command {
         /// Also print an intermediate form: `tape` prints each model's right-hand-side tape.
         #[arg(long, value_parser = ["tape"])]
         emit: Option<String>,
+    },
+    /// Solve a mission: compile, simulate the guess, run its solve steps, verify, report.
+    Solve {
+        /// The mission file.
+        file: PathBuf,
+        /// Write solution.json, one CSV and one SVG per phase and the plots into DIR.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Print one JSON document on stdout (the iteration log goes to stderr).
+        #[arg(long)]
+        json: bool,
+        /// Start from a solution file (also one with a different grid or constraints).
+        #[arg(long, value_name = "SOLUTION.json")]
+        warm_start: Option<PathBuf>,
+        /// Override a setting (`sqp.max_iterations=50`) or fix a parameter in SI
+        /// (`payload2=2000`); repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Integrate the mission's guess through the phase graph without optimising.
+    Simulate {
+        /// The mission file.
+        file: PathBuf,
+        /// Write one CSV per phase into DIR.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Print the long explanation of an error code, e.g. `ocp explain E0301`.
     Explain {
@@ -166,6 +193,20 @@ pub fn main() -> i32 {
         }
     };
     match cli.command {
+        Command::Solve {
+            file,
+            out,
+            json,
+            warm_start,
+            set,
+        } => solve::run_solve(solve::SolveArgs {
+            file,
+            out,
+            json,
+            warm_start,
+            set,
+        }),
+        Command::Simulate { file, out } => solve::run_simulate(&file, out.as_deref()),
         Command::Explain { code } => match check::explain::explain(&code) {
             Some(text) => {
                 print!("{text}");

@@ -106,7 +106,7 @@ fn label(
     }
 }
 
-fn unit_of(dim: ir::Dim) -> String {
+pub fn unit_of(dim: ir::Dim) -> String {
     if dim.is_none() {
         String::new()
     } else {
@@ -237,7 +237,8 @@ pub fn assemble(
                         .name
                         .clone()
                         .unwrap_or_else(|| format!("{place} constraint {}", k + 1));
-                    let row = rows.add(
+                    let row = rows.add_kind(
+                        "event",
                         (lo, hi),
                         None,
                         label(
@@ -262,7 +263,8 @@ pub fn assemble(
                 .name
                 .clone()
                 .unwrap_or_else(|| format!("mission constraint {}", k + 1));
-            let row = rows.add(
+            let row = rows.add_kind(
+                "mission",
                 (lo, hi),
                 None,
                 label("", None, name.clone(), Some(c.span), unit_of(c.expr.dim)),
@@ -607,7 +609,8 @@ pub fn assemble(
         }
         let quadrature_rows: Vec<usize> = (0..p.n_quadratures)
             .map(|k| {
-                let row = rows.add(
+                let row = rows.add_kind(
+                    "integral",
                     (0.0, 0.0),
                     None,
                     label(
@@ -748,8 +751,9 @@ pub fn assemble(
             let mut points = Vec::new();
             if p.point_tape.is_some() {
                 let mut at_node = Vec::new();
-                for (out, lo, hi, name, span, dim, _is_path) in &point_rows {
-                    let row = rows.add(
+                for (out, lo, hi, name, span, dim, is_path) in &point_rows {
+                    let row = rows.add_kind(
+                        if *is_path { "path" } else { "bound" },
                         (*lo, *hi),
                         None,
                         label(&p.name, Some(j), name.clone(), Some(*span), unit_of(*dim)),
@@ -773,7 +777,8 @@ pub fn assemble(
                         let mut here = Vec::new();
                         for (out, lo, hi, name, span, dim, is_path) in &point_rows {
                             if *is_path {
-                                let row = rows.add(
+                                let row = rows.add_kind(
+                                    "path",
                                     (*lo, *hi),
                                     None,
                                     label(
@@ -801,7 +806,8 @@ pub fn assemble(
             } else {
                 let first_row = rows.len();
                 for (i, s) in model.states.iter().enumerate() {
-                    rows.add(
+                    rows.add_kind(
+                        "continuity",
                         (0.0, 0.0),
                         Some(p.state_nominal[i]),
                         label(
@@ -866,7 +872,8 @@ pub fn assemble(
         let s0 = p.node_var[0];
         for (i, value) in &phase.initial_fixed {
             if eval_const(program, value, &EvalEnv::default()).is_none() {
-                let row = rows.add(
+                let row = rows.add_kind(
+                    "link",
                     (0.0, 0.0),
                     Some(p.state_nominal[*i]),
                     label(
@@ -885,8 +892,14 @@ pub fn assemble(
             let pred = &phases[plan_of_phase[link.predecessor]];
             let pred_model = &program.models[program.phases[link.predecessor].model];
             let s_n = pred.node_var[pred.node_var.len() - 1];
-            for &(si, pi) in &link.continuous {
-                let row = rows.add(
+            // The checker lists every state of the same name; a jumped one follows its jump.
+            for &(si, pi) in link
+                .continuous
+                .iter()
+                .filter(|(si, _)| !link.jumps.iter().any(|j| j.state == *si))
+            {
+                let row = rows.add_kind(
+                    "link",
                     (0.0, 0.0),
                     Some(p.state_nominal[si]),
                     label(
@@ -901,7 +914,8 @@ pub fn assemble(
                 rows.add_linear(row, s_n + pi, -1.0);
             }
             for jump in &link.jumps {
-                let row = rows.add(
+                let row = rows.add_kind(
+                    "link",
                     (0.0, 0.0),
                     Some(p.state_nominal[jump.state]),
                     label(
@@ -952,7 +966,12 @@ pub fn assemble(
             let pred = &phases[plan_of_phase[link.predecessor]];
             let pred_model = &program.models[program.phases[link.predecessor].model];
             let s_n = pred.node_var[pred.node_var.len() - 1];
-            for &(si, pi) in &link.continuous {
+            // The checker lists every state of the same name; a jumped one follows its jump.
+            for &(si, pi) in link
+                .continuous
+                .iter()
+                .filter(|(si, _)| !link.jumps.iter().any(|j| j.state == *si))
+            {
                 continuous.push((si, s_n + pi));
             }
             for jump in &link.jumps {
@@ -1007,7 +1026,8 @@ pub fn assemble(
             && p.duration.terms[0].1 == 1.0
             && p.duration.constant == 0.0;
         if p.duration.as_constant().is_none() && !plain_var {
-            let row = rows.add(
+            let row = rows.add_kind(
+                "time",
                 (0.0, f64::INFINITY),
                 None,
                 label(
@@ -1224,7 +1244,8 @@ fn phase_times(
                             );
                             let dur = Affine::var(v);
                             let end = start.add_scaled(&dur, 1.0);
-                            let row = rows.add(
+                            let row = rows.add_kind(
+                                "time",
                                 b,
                                 None,
                                 label(name, None, "end time".into(), Some(phase.span), "s".into()),

@@ -70,6 +70,9 @@ pub struct Rows {
     pub linear: Vec<Vec<(usize, f64)>>,
     /// A constant added to each row's value.
     pub constant: Vec<f64>,
+    /// What each row is: `event`, `mission`, `path`, `bound` (rows from the mission) or
+    /// `continuity`, `link`, `copy`, `integral`, `time` (rows of the transcription).
+    pub kind: Vec<&'static str>,
 }
 
 impl Rows {
@@ -88,7 +91,21 @@ impl Rows {
         self.labels.push(label);
         self.linear.push(Vec::new());
         self.constant.push(0.0);
+        self.kind.push("internal");
         self.len() - 1
+    }
+
+    /// `add` for a row of the given kind.
+    pub fn add_kind(
+        &mut self,
+        kind: &'static str,
+        bounds: (f64, f64),
+        nominal: Option<f64>,
+        label: RowLabel,
+    ) -> usize {
+        let row = self.add(bounds, nominal, label);
+        self.kind[row] = kind;
+        row
     }
 
     pub fn add_linear(&mut self, row: usize, var: usize, weight: f64) {
@@ -137,7 +154,7 @@ impl Localiser {
         );
         vars.copy_of[copy] = Some(var);
         label.name = format!("copy of {}", vars.labels[var].name);
-        let row = rows.add((0.0, 0.0), Some(vars.nominal[var]), label);
+        let row = rows.add_kind("copy", (0.0, 0.0), Some(vars.nominal[var]), label);
         rows.add_linear(row, copy, 1.0);
         rows.add_linear(row, var, -1.0);
         self.copies.insert(var, copy);

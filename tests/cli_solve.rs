@@ -1,0 +1,180 @@
+//! `ocp solve` and `ocp simulate` as a user runs them: the JSON document on stdout, the
+//! result folder, warm starts from a solution file, `--set`, and the exit codes
+//! (0 converged, 1 compile errors, 2 usage, 3 not converged with results still written).
+//! Values are checked against the published brachistochrone optimum (benchmarks.md 6.1:
+//! the analytic cycloid, t* = 0.824759143 s).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn ocp(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ocp"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the ocp binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ocp-cli-solve-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+const BRACHISTOCHRONE_T: f64 = 0.824759143;
+
+#[test]
+fn json_solve_prints_one_document_with_the_published_optimum() {
+    let (code, stdout, stderr) = ocp(&["solve", "models/classic/brachistochrone.ocp", "--json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&stdout).expect("stdout is exactly one JSON document");
+    assert_eq!(doc["status"], "converged");
+    let t = doc["objective"].as_f64().expect("objective is a number");
+    assert!(
+        ((t - BRACHISTOCHRONE_T) / BRACHISTOCHRONE_T).abs() < 1e-6,
+        "objective {t}"
+    );
+    assert!(doc["iterations"].as_u64().is_some_and(|n| n > 0));
+    assert!(doc["phases"]["descent"].is_object());
+    assert!(doc["parameters"].is_object());
+    assert!(doc["outputs"].is_object());
+    assert_eq!(doc["verification"]["passed"], true);
+    assert!(doc["verification"]["max_violation"]
+        .as_f64()
+        .is_some_and(|v| v < 1e-6));
+    // The iteration log went to stderr.
+    assert!(stderr.contains("SQP"), "{stderr}");
+    // The end state meets the final event x = y = 2 m.
+    let x_end = doc["phases"]["descent"]["nodes"]["states"]["x"]
+        .as_array()
+        .and_then(|a| a.last())
+        .and_then(|v| v.as_f64());
+    assert!(x_end.is_some_and(|x| (x - 2.0).abs() < 1e-7), "{x_end:?}");
+}
+
+#[test]
+fn out_dir_holds_the_solution_csv_and_plots_and_warm_start_reuses_it() {
+    let dir = scratch("out");
+    let d = dir.to_str().expect("temp dir is UTF-8");
+    let (code, stdout, stderr) = ocp(&["solve", "models/classic/brachistochrone.ocp", "--out", d]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(stdout.contains("verification: passed"), "{stdout}");
+    for f in [
+        "solution.json",
+        "descent.csv",
+        "descent.svg",
+        "overview.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("descent.csv")).expect("csv");
+    assert!(csv.starts_with("t [s],x [m],y [m],v [m/s],theta"), "{csv}");
+    // Warm start from the written solution: converges again, in fewer iterations.
+    let sol = dir.join("solution.json");
+    let first: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sol).expect("read")).expect("json");
+    let (code, stdout, stderr) = ocp(&[
+        "solve",
+        "models/classic/brachistochrone.ocp",
+        "--json",
+        "--warm-start",
+        sol.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let doc: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+    assert_eq!(doc["status"], "converged");
+    assert!(
+        doc["iterations"].as_u64() < first["iterations"].as_u64(),
+        "warm {} vs cold {}",
+        doc["iterations"],
+        first["iterations"]
+    );
+    let t = doc["objective"].as_f64().expect("number");
+    assert!(((t - BRACHISTOCHRONE_T) / BRACHISTOCHRONE_T).abs() < 1e-6);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_iteration_limit_exits_3_and_still_writes_the_results() {
+    let dir = scratch("limit");
+    let d = dir.to_str().expect("utf-8");
+    let (code, stdout, _) = ocp(&[
+        "solve",
+        "models/classic/brachistochrone.ocp",
+        "--set",
+        "sqp.max_iterations=2",
+        "--out",
+        d,
+    ]);
+    assert_eq!(code, 3, "{stdout}");
+    assert!(stdout.contains("max_iterations"), "{stdout}");
+    assert!(dir.join("solution.json").is_file());
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("solution.json")).expect("read"))
+            .expect("json");
+    assert_eq!(doc["status"], "max_iterations");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unknown_settings_are_usage_errors_and_bad_missions_compile_errors() {
+    let (code, _, stderr) = ocp(&[
+        "solve",
+        "models/classic/brachistochrone.ocp",
+        "--set",
+        "sqp.tolerence=1e-8",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("sqp.tolerence"), "{stderr}");
+    let (code, _, stderr) = ocp(&[
+        "solve",
+        "models/classic/brachistochrone.ocp",
+        "--set",
+        "nonsense",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    let (code, _, stderr) = ocp(&["solve", "tests/ui/e0301_add_length_speed.ocp"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("E0301"), "{stderr}");
+    let (code, _, _) = ocp(&["solve"]);
+    assert_eq!(code, 2);
+}
+
+#[test]
+fn simulate_goddard_writes_one_csv_per_phase() {
+    let dir = scratch("simulate");
+    let d = dir.to_str().expect("utf-8");
+    let (code, stdout, stderr) = ocp(&["simulate", "models/classic/goddard.ocp", "--out", d]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("phase ascent"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.join("ascent.csv")).expect("ascent.csv written");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(
+        lines[0].starts_with("t [s],h [m],v [m/s],m [kg]"),
+        "{}",
+        lines[0]
+    );
+    assert!(lines.len() > 100);
+    // The guess burns at full thrust until m = 0.6 kg: dm/dt = -T/c = -7 kg/s from m = 1 kg,
+    // so the propellant is gone at t = 0.4 / 7 s.
+    let row =
+        |l: &str| -> Vec<f64> { l.split(',').map(|v| v.parse().expect("a number")).collect() };
+    let last = row(lines[lines.len() - 1]);
+    assert!((last[3] - 0.6).abs() < 1e-6, "final mass {}", last[3]);
+    let early = lines[1..]
+        .iter()
+        .map(|l| row(l))
+        .find(|r| r[0] > 0.01 && r[0] < 0.05)
+        .expect("a row in the burn");
+    assert!(
+        (early[3] - (1.0 - 7.0 * early[0])).abs() < 1e-9,
+        "m(t) = 1 - 7 t during the burn: {early:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
