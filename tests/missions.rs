@@ -1,0 +1,102 @@
+//! The mission snapshot harness: every `.ocp` file in `tests/missions/` is compiled and
+//! solved; its compile summary (phases, graph, variable and constraint counts) and solve
+//! summary (status, iterations, objective to 6 significant digits, verification) are
+//! snapshotted with insta, and an `// expect: objective VALUE rel TOL` line in the file is
+//! checked against the solution. How to add a mission: docs/testing.md.
+
+use ocp::check::check_file;
+use ocp::diag::SourceMap;
+use ocp::nlp::Nlp;
+use ocp::solve::{solve_mission, SolveConfig};
+use std::fmt::Write;
+use std::path::Path;
+
+fn library() -> ocp::builtins::BuiltinLibrary {
+    ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib's coast field loads")
+}
+
+/// `value` to 6 significant digits, stable across platforms.
+fn rounded(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() {
+        return format!("{value}");
+    }
+    format!("{:.5e}", value)
+}
+
+/// The `// expect: objective VALUE rel TOL` line, if the mission has one.
+fn expectation(source: &str) -> Option<(f64, f64)> {
+    source.lines().find_map(|l| {
+        let rest = l.trim().strip_prefix("// expect: objective ")?;
+        let mut words = rest.split_whitespace();
+        let value = words.next()?.parse().ok()?;
+        (words.next() == Some("rel")).then_some(())?;
+        Some((value, words.next()?.parse().ok()?))
+    })
+}
+
+fn run(path: &Path) -> String {
+    let mut sources = SourceMap::new();
+    let program = match check_file(path, &ocp::cli::options_from_env(), &mut sources) {
+        Ok(p) => p,
+        Err(d) => panic!("{} does not check:\n{}", path.display(), ocp::diag::render_plain(&sources, &d)),
+    };
+    let library = library();
+    let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
+    let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink())
+        .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
+    let mut text = String::new();
+    let _ = writeln!(text, "compile: {}", ocp::cli::summary(&program));
+    for p in &outcome.shooting.plan().phases {
+        let phase = &program.phases[p.phase];
+        let link = phase.link.as_ref().map_or(String::new(), |l| {
+            let kind = match l.kind {
+                ocp::ir::LinkKind::After => "after",
+                ocp::ir::LinkKind::Branch => "branch from",
+            };
+            format!(" {kind} {}", program.phases[l.predecessor].name)
+        });
+        let _ = writeln!(text, "phase {}: {}{link}, {} nodes", p.name, p.model, p.node_tau.len());
+    }
+    let nlp = &outcome.shooting;
+    let _ = writeln!(
+        text,
+        "nlp: {} variables, {} constraints, {} Jacobian nonzeros, {} Hessian blocks",
+        nlp.n_vars(),
+        nlp.n_cons(),
+        nlp.jacobian_pattern().nnz(),
+        nlp.hessian_blocks().len()
+    );
+    for s in &outcome.steps {
+        let _ = writeln!(text, "step {}: {:?}, {} iterations, objective {}", s.name, s.status, s.iterations, rounded(s.objective));
+    }
+    let _ = writeln!(text, "objective: {}", rounded(outcome.objective));
+    for (name, value, unit) in &outcome.outputs {
+        let _ = writeln!(text, "output {name} = {} {unit}", rounded(*value));
+    }
+    let _ = writeln!(text, "verification passed: {}", outcome.verification.passed);
+    let source = std::fs::read_to_string(path).expect("the mission reads");
+    if let Some((value, tol)) = expectation(&source) {
+        let rel = ((outcome.objective - value) / value).abs();
+        assert!(rel <= tol, "{}: objective {} against the expected {value} (rel {rel:e} > {tol:e})", path.display(), outcome.objective);
+    }
+    assert!(outcome.result.status.is_success(), "{}: {:?}", path.display(), outcome.result.status);
+    assert!(outcome.verification.passed, "{}: {}", path.display(), outcome.verification.message);
+    text
+}
+
+#[test]
+fn every_mission_in_tests_missions_matches_its_snapshot() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/missions");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("tests/missions exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "ocp"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    for path in files {
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission").to_string();
+        let summary = run(&path);
+        insta::assert_snapshot!(format!("mission_{stem}"), summary);
+    }
+}
