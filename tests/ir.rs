@@ -122,7 +122,11 @@ fn phases_links_and_defaults() {
     let coast = &p.phases[1];
     let link = coast.link.as_ref().expect("linked");
     assert_eq!((link.predecessor, link.kind), (0, LinkKind::After));
-    assert_eq!(link.continuous, vec![(0, 0), (1, 1)]);
+    assert_eq!(
+        link.continuous,
+        vec![(0, 0)],
+        "m is set by its jump, not continuous"
+    );
     assert_eq!(link.jumps.len(), 1);
     assert_eq!(link.jumps[0].op, ir::JumpOp::Sub);
     assert_eq!(coast.nodes.points.len(), 21);

@@ -873,6 +873,8 @@ impl Checker<'_> {
                 span: j.span,
             });
         }
+        // Only states no jump touches are continuous: a `+=` / `-=` state starts from its
+        // jump (the predecessor's value changed), so that each start state has one rule.
         let mut continuous = Vec::new();
         for (si, s) in m.states.iter().enumerate() {
             let jumped = ir_jumps
@@ -903,7 +905,9 @@ impl Checker<'_> {
                         );
                         continue;
                     }
-                    continuous.push((si, pi));
+                    if !set_states[si] {
+                        continuous.push((si, pi));
+                    }
                 }
                 None if !set_states[si] => {
                     self.report(

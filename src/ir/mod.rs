@@ -370,7 +370,8 @@ pub struct Jump {
 pub struct Link {
     pub predecessor: PhaseId,
     pub kind: LinkKind,
-    /// States taken over unchanged: (this model's state, predecessor model's state).
+    /// States taken over unchanged: (this model's state, predecessor model's state). A state
+    /// with a jump (`=`, `+=`, `-=`) is not listed: its jump gives its start value.
     pub continuous: Vec<(usize, usize)>,
     pub jumps: Vec<Jump>,
     pub span: Span,

@@ -23,7 +23,7 @@ pub struct SolveConfig {
     /// `transcription.separable` (default true).
     pub separable: bool,
     /// `verify.tolerance` (default 1e-6): the largest violation a re-integrated trajectory may
-    /// show, relative to each row's scale (see docs/solver.md, "Verification").
+    /// show, relative to each row's scale (see docs/transcription.md, "Verification").
     pub verify_tolerance: f64,
     /// Parameters fixed with `--set name=value` (SI).
     pub fixed_params: Vec<(usize, f64)>,

@@ -1,11 +1,15 @@
 //! A-posteriori verification of a solution: single shooting through the whole phase graph
 //! with the optimal controls at tight integrator tolerances, then every row of the NLP
-//! evaluated on the re-integrated trajectory. Reports the largest violations unscaled, in the
-//! rows' units, and whether each is within `verify.tolerance` times the row's scale.
+//! evaluated on the re-integrated trajectory (local copies set to their originals, so events
+//! and mission constraints see the re-integrated states). Reports the largest violations
+//! unscaled, in the rows' units, and whether each is within `verify.tolerance` times the row's
+//! scale.
 //!
 //! A row's scale is its nominal value when it has one (continuity, link and copy rows: the
-//! state's nominal), otherwise the largest of 1 and its finite bounds; a node gap's scale is the
-//! state's nominal value. Knows nothing of reports or files.
+//! state's nominal); otherwise the largest of 1, its finite bounds and `max_j |dg/dx_j| D_j`
+//! (how far the row moves when a variable it reads moves by its nominal value D_j, so that
+//! `h == 0 [m]` at a node is judged on the altitude's scale, like the node's continuity); a
+//! node gap's scale is the state's nominal value. Knows nothing of reports or files.
 
 use crate::nlp::{Nlp, RowLabel};
 use crate::transcribe::Shooting;
@@ -32,18 +36,38 @@ pub struct VerifyReport {
     pub message: String,
 }
 
-fn row_scale(nominal: Option<f64>, lo: f64, hi: f64) -> f64 {
+fn row_scale(nominal: Option<f64>, lo: f64, hi: f64, sensitivity: f64) -> f64 {
     nominal.unwrap_or_else(|| {
-        [1.0, lo.abs(), hi.abs()]
+        [1.0, lo.abs(), hi.abs(), sensitivity]
             .into_iter()
             .filter(|v| v.is_finite())
             .fold(1.0, f64::max)
     })
 }
 
+/// Per row, `max_j |dg/dx_j| D_j` at `x` (zeros when the derivatives cannot be evaluated:
+/// the bounds then set the scale).
+fn row_sensitivities(nlp: &mut Shooting, x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; nlp.n_cons()];
+    let pattern = nlp.jacobian_pattern().clone();
+    let mut grad = vec![0.0; nlp.n_vars()];
+    let mut values = vec![0.0; pattern.nnz()];
+    if nlp.eval_derivatives(x, &mut grad, &mut values).is_err() {
+        return out;
+    }
+    let nominal = nlp.var_nominal();
+    for (j, d) in nominal.iter().enumerate() {
+        let column = pattern.col_ptr[j]..pattern.col_ptr[j + 1];
+        for (&r, value) in pattern.row_idx[column.clone()].iter().zip(&values[column]) {
+            out[r] = out[r].max(value.abs() * d);
+        }
+    }
+    out
+}
+
 /// Verifies `x` on `tight`, an NLP of the same layout built with tight integrator tolerances.
 pub fn verify(tight: &mut Shooting, x: &[f64], tolerance: f64) -> VerifyReport {
-    let (xv, gaps) = match tight.reintegrate(x) {
+    let (mut xv, gaps) = match tight.reintegrate(x) {
         Ok(r) => r,
         Err(e) => {
             return VerifyReport {
@@ -55,6 +79,14 @@ pub fn verify(tight: &mut Shooting, x: &[f64], tolerance: f64) -> VerifyReport {
             }
         }
     };
+    // Local copies take their originals' re-integrated values: the rows that read copies
+    // (events, jumps, mission constraints, the objective) then see the re-integrated states,
+    // and a gap shows up under the row it breaks rather than as a "copy of" row.
+    for v in 0..xv.len() {
+        if let Some(original) = tight.plan().vars.copy_of[v] {
+            xv[v] = xv[original];
+        }
+    }
     let mut g = vec![0.0; tight.n_cons()];
     if let Err(e) = tight.eval_functions(&xv, &mut g) {
         return VerifyReport {
@@ -68,6 +100,7 @@ pub fn verify(tight: &mut Shooting, x: &[f64], tolerance: f64) -> VerifyReport {
             ),
         };
     }
+    let sensitivity = row_sensitivities(tight, &xv);
     let (lo, hi) = tight.con_bounds();
     let nominal = tight.con_nominal();
     let labels = tight.con_labels();
@@ -80,7 +113,7 @@ pub fn verify(tight: &mut Shooting, x: &[f64], tolerance: f64) -> VerifyReport {
             all.push(Violation {
                 label: labels[r].clone(),
                 value: v,
-                scale: row_scale(nominal[r], lo[r], hi[r]),
+                scale: row_scale(nominal[r], lo[r], hi[r], sensitivity[r]),
                 time: None,
             });
         }

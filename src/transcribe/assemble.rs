@@ -568,6 +568,9 @@ pub fn assemble(
         }
         let n_path = point_exprs.len();
         for (k, c) in phase.node_bounds.iter().enumerate() {
+            if skipped(c) {
+                continue;
+            }
             for (expr, lo, hi) in constraint_forms(program, c) {
                 let name = c
                     .name
