@@ -71,6 +71,26 @@ pub struct Tape {
 }
 
 impl Tape {
+    /// The knots of every table looked up directly at input `input` (a thrust table in `t`):
+    /// where the tape's derivatives may jump, so an integrator should end a step there.
+    /// Sorted, without repeats.
+    pub fn knots_of_input(&self, input: usize) -> Vec<f64> {
+        let mut knots: Vec<f64> = self
+            .instrs
+            .iter()
+            .filter_map(|i| match i.op {
+                Op::Table(k) if i.n_args >= 1 && i.args[0] as usize == input => {
+                    self.tables.get(k as usize)
+                }
+                _ => None,
+            })
+            .flat_map(|t| t.axis(0).iter().copied())
+            .collect();
+        knots.sort_by(f64::total_cmp);
+        knots.dedup();
+        knots
+    }
+
     pub fn n_inputs(&self) -> usize {
         self.n_inputs
     }

@@ -164,6 +164,11 @@ impl Table {
         &self.name
     }
 
+    /// The knots of axis `i` (empty if there is no such axis).
+    pub fn axis(&self, i: usize) -> &[f64] {
+        self.axes.get(i).map_or(&[], |a| a.as_slice())
+    }
+
     pub fn n_args(&self) -> usize {
         self.axes.len()
     }

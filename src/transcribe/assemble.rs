@@ -669,6 +669,25 @@ pub fn assemble(
             // Sub-intervals between control breakpoints.
             let mut cuts: Vec<f64> = vec![tau_a];
             if !terminal {
+                // Table knots in time are kinks of the dynamics: step ends, where they are
+                // fixed in τ (a phase of fixed start and duration).
+                let time_knots: Vec<f64> = match (p.t0.as_constant(), p.duration.as_constant()) {
+                    (Some(t0), Some(d)) if d > 0.0 => p
+                        .rhs_tape
+                        .knots_of_input(0)
+                        .iter()
+                        .map(|k| (k - t0) / d)
+                        .collect(),
+                    _ => Vec::new(),
+                };
+                for &t in &time_knots {
+                    if t > tau_a + TAU_EPS
+                        && t < tau_b - TAU_EPS
+                        && !cuts.iter().any(|&u| (u - t).abs() <= TAU_EPS)
+                    {
+                        cuts.push(t);
+                    }
+                }
                 for c in &p.controls {
                     for t in c.breakpoints() {
                         if t > tau_a + TAU_EPS

@@ -205,7 +205,16 @@ pub fn simulate_guess(
         times.retain(|t| (0.0..=1.0).contains(t));
         times.sort_by(f64::total_cmp);
         times.dedup_by(|a, b| (*a - *b).abs() <= 1e-12);
-        let forced: Vec<f64> = p.controls.iter().flat_map(|c| c.breakpoints()).collect();
+        let mut forced: Vec<f64> = p.controls.iter().flat_map(|c| c.breakpoints()).collect();
+        if duration > 0.0 {
+            forced.extend(
+                p.rhs_tape
+                    .knots_of_input(0)
+                    .iter()
+                    .map(|k| (k - t0) / duration)
+                    .filter(|tau| *tau > 0.0 && *tau < 1.0),
+            );
+        }
         let n = nx + p.n_quadratures;
         let mut nominal = p.state_nominal.clone();
         nominal.extend(std::iter::repeat_n(1.0, p.n_quadratures));
