@@ -7,20 +7,22 @@
 //! (b) the same coast agrees with a hand-written inertial Cartesian RK4 of point-mass + J2
 //!     gravity, after converting between the rotating local frame and inertial axes;
 //! (c) with drag on, the exact sensitivities of a 100 s integration w.r.t. the initial state
-//!     (and the model args) match central finite differences of the frozen step map.
+//!     (and the model args) match central finite differences of the frozen step map;
+//! (d) with J2 set to 0 in a copy of the stdlib, the coast conserves the inertial point-mass
+//!     energy and the inertial angular momentum vector, which the J2 coast does not.
 
 mod integrate_support;
 
 use integrate_support::{frozen_finite_differences, max_scaled_relative_difference};
 use ocp::builtins::BuiltinLibrary;
-use ocp::check::{check_file, CheckOptions};
+use ocp::check::{check_file, CheckOptions, StdlibSource};
 use ocp::diag::SourceMap;
 use ocp::integrate::{
     Dopri5Settings, Integrator, IntervalRequest, Method, OdeRhs, SensitivityMode,
 };
 use ocp::lower::{lower_model_rhs, ModelInputs};
 use ocp::transcribe::model_rhs::ModelRhs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 // Paper Table 2.
 const MU: f64 = 3.98602e14;
@@ -43,9 +45,14 @@ struct Ballistic {
 }
 
 fn ballistic() -> Ballistic {
+    ballistic_with(&CheckOptions::default())
+}
+
+/// The ballistic model of case 1, checked against the stdlib that `options` names.
+fn ballistic_with(options: &CheckOptions) -> Ballistic {
     let mut sources = SourceMap::new();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ariane5/case1.ocp");
-    let program = match check_file(&path, &CheckOptions::default(), &mut sources) {
+    let program = match check_file(&path, options, &mut sources) {
         Ok(program) => program,
         Err(diagnostics) => panic!("case1 does not check: {diagnostics:?}"),
     };
@@ -428,4 +435,91 @@ fn the_printed_latitude_term_does_not_conserve_energy_and_the_corrected_one_does
     // term's drift is a modelling error (measured 7.4e-7, about 21 J/kg, at 7 deg inclination).
     assert!(corrected < 1e-10, "corrected term drifts by {corrected:e}");
     assert!(printed > 1e-8, "printed term drifts by only {printed:e}");
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("create the stdlib copy");
+    for entry in std::fs::read_dir(from).expect("read the stdlib") {
+        let entry = entry.expect("stdlib entry");
+        let target = to.join(entry.file_name());
+        if entry.file_type().expect("file type").is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target).expect("copy a stdlib file");
+        }
+    }
+}
+
+/// A copy of the repository's stdlib in a fresh temporary directory, with J2 = 0 in earth.ocp.
+fn stdlib_without_j2() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ocp-stdlib-no-j2-{}", std::process::id()));
+    // A stale copy from an earlier run with the same pid would otherwise mix in old files.
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib"), &dir);
+    let earth = dir.join("earth.ocp");
+    let text = std::fs::read_to_string(&earth).expect("read earth.ocp");
+    let line = "const J2 = 1.08263e-3";
+    assert_eq!(
+        text.matches(line).count(),
+        1,
+        "earth.ocp must define J2 once"
+    );
+    std::fs::write(&earth, text.replace(line, "const J2 = 0")).expect("write earth.ocp");
+    dir
+}
+
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Inertial point-mass energy v²/2 − μ/r and angular momentum r × v of a local state at t.
+fn inertial_invariants(named: &[f64; 7], t: f64) -> (f64, [f64; 3]) {
+    let (position, velocity) = local_to_inertial(named, t);
+    let energy = 0.5 * dot(&velocity, &velocity) - MU / dot(&position, &position).sqrt();
+    (energy, cross(&position, &velocity))
+}
+
+/// Relative change of energy and of the angular momentum vector (|Δh| / |h|) over a coast.
+fn invariant_drifts(start: &[f64; 7], end: &[f64; 7], period: f64) -> (f64, f64) {
+    let (e0, h0) = inertial_invariants(start, 0.0);
+    let (e1, h1) = inertial_invariants(end, period);
+    let dh = [0, 1, 2].map(|k| h1[k] - h0[k]);
+    (
+        ((e1 - e0) / e0).abs(),
+        (dot(&dh, &dh) / dot(&h0, &h0)).sqrt(),
+    )
+}
+
+#[test]
+fn without_j2_the_coast_conserves_inertial_energy_and_angular_momentum() {
+    let dir = stdlib_without_j2();
+    let mut point_mass = ballistic_with(&CheckOptions {
+        stdlib: StdlibSource::Dir(dir.clone()),
+    });
+    let (start, end, period) = coast_one_revolution(&mut point_mass);
+    let _ = std::fs::remove_dir_all(&dir);
+    let (energy_drift, momentum_drift) = invariant_drifts(&start, &end, period);
+    eprintln!(
+        "J2 = 0: relative drift of v^2/2 - mu/r {energy_drift:e}, of r x v {momentum_drift:e}"
+    );
+    // DOPRI5 keeps each of the ~210 steps' local error under 1e-11 of the state, so even if
+    // every step's error added up in the invariants they would drift by 2e-9 at most; 1e-9
+    // is thus above the expected sum of errors of mixed sign (measured 1.1e-12 for the energy,
+    // 6.9e-12 for r x v) yet far below J2's effect.
+    assert!(energy_drift < 1e-9, "energy drifts by {energy_drift:e}");
+    assert!(momentum_drift < 1e-9, "r x v drifts by {momentum_drift:e}");
+
+    // The check can fail: with the real stdlib, J2 turns the orbit plane (the node regresses
+    // by 3π J2 (R_E/p)² cos i ≈ 8e-3 rad per revolution, tilting h by about sin 7° times
+    // that, ~1e-3 of |h|; measured 1.0e-3), while the point-mass energy picks up J2's
+    // potential (measured 1.0e-6, not asserted: it depends on where the revolution ends).
+    let mut with_j2 = ballistic();
+    let (start, end, period) = coast_one_revolution(&mut with_j2);
+    let (energy_j2, momentum_j2) = invariant_drifts(&start, &end, period);
+    eprintln!("with J2: relative drift of v^2/2 - mu/r {energy_j2:e}, of r x v {momentum_j2:e}");
+    assert!(momentum_j2 > 1e-4, "J2 moves r x v by only {momentum_j2:e}");
 }
