@@ -12,7 +12,8 @@ use std::fmt::Write;
 use std::path::Path;
 
 fn library() -> ocp::builtins::BuiltinLibrary {
-    ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib's coast field loads")
+    ocp::cli::builtin_library(&ocp::cli::options_from_env())
+        .expect("the stdlib's coast field loads")
 }
 
 /// `value` to 6 significant digits, stable across platforms.
@@ -38,7 +39,11 @@ fn run(path: &Path) -> String {
     let mut sources = SourceMap::new();
     let program = match check_file(path, &ocp::cli::options_from_env(), &mut sources) {
         Ok(p) => p,
-        Err(d) => panic!("{} does not check:\n{}", path.display(), ocp::diag::render_plain(&sources, &d)),
+        Err(d) => panic!(
+            "{} does not check:\n{}",
+            path.display(),
+            ocp::diag::render_plain(&sources, &d)
+        ),
     };
     let library = library();
     let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
@@ -55,7 +60,13 @@ fn run(path: &Path) -> String {
             };
             format!(" {kind} {}", program.phases[l.predecessor].name)
         });
-        let _ = writeln!(text, "phase {}: {}{link}, {} nodes", p.name, p.model, p.node_tau.len());
+        let _ = writeln!(
+            text,
+            "phase {}: {}{link}, {} nodes",
+            p.name,
+            p.model,
+            p.node_tau.len()
+        );
     }
     let nlp = &outcome.shooting;
     let _ = writeln!(
@@ -67,7 +78,14 @@ fn run(path: &Path) -> String {
         nlp.hessian_blocks().len()
     );
     for s in &outcome.steps {
-        let _ = writeln!(text, "step {}: {:?}, {} iterations, objective {}", s.name, s.status, s.iterations, rounded(s.objective));
+        let _ = writeln!(
+            text,
+            "step {}: {:?}, {} iterations, objective {}",
+            s.name,
+            s.status,
+            s.iterations,
+            rounded(s.objective)
+        );
     }
     let _ = writeln!(text, "objective: {}", rounded(outcome.objective));
     for (name, value, unit) in &outcome.outputs {
@@ -77,10 +95,25 @@ fn run(path: &Path) -> String {
     let source = std::fs::read_to_string(path).expect("the mission reads");
     if let Some((value, tol)) = expectation(&source) {
         let rel = ((outcome.objective - value) / value).abs();
-        assert!(rel <= tol, "{}: objective {} against the expected {value} (rel {rel:e} > {tol:e})", path.display(), outcome.objective);
+        assert!(
+            rel <= tol,
+            "{}: objective {} against the expected {value} (rel {rel:e} > {tol:e})",
+            path.display(),
+            outcome.objective
+        );
     }
-    assert!(outcome.result.status.is_success(), "{}: {:?}", path.display(), outcome.result.status);
-    assert!(outcome.verification.passed, "{}: {}", path.display(), outcome.verification.message);
+    assert!(
+        outcome.result.status.is_success(),
+        "{}: {:?}",
+        path.display(),
+        outcome.result.status
+    );
+    assert!(
+        outcome.verification.passed,
+        "{}: {}",
+        path.display(),
+        outcome.verification.message
+    );
     text
 }
 
@@ -95,7 +128,11 @@ fn every_mission_in_tests_missions_matches_its_snapshot() {
     files.sort();
     assert!(!files.is_empty());
     for path in files {
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission").to_string();
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("mission")
+            .to_string();
         let summary = run(&path);
         insta::assert_snapshot!(format!("mission_{stem}"), summary);
     }
