@@ -1,10 +1,12 @@
 //! Whole-mission solve times of the classic benchmarks: check, transcribe (with the guess
 //! simulation), solve every step and verify, as `ocp solve` does, timed with
 //! `std::time::Instant`; medians of `REPEATS` runs (default 3). Prints a Markdown table with
-//! status, SQP iterations, interval integrations and the objective beside the published value.
+//! status, SQP iterations, interval integrations, the SQP's split into QP and NLP evaluation
+//! time, the verification and the objective beside the published value.
 //! Run with `cargo bench --bench solve_classic` (`-- goddard delta3` for a subset); compare with
 //! the CasADi + IPOPT peers (`bash benches/peers/run_all.sh`) in the same session on the same
-//! machine, as docs/performance.md does.
+//! machine, as docs/performance.md does. The load average is printed first: on a shared machine
+//! it matters more than repetition.
 
 use ocp::check::check_file;
 use ocp::diag::SourceMap;
@@ -34,10 +36,13 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load average (1, 5, 15 min): {}", load.trim());
+    println!();
     let library =
         ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib loads");
-    println!("| mission | status | iterations | integrations | wall time [s] (median of {repeats}) | objective | published | rel. error |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| mission | status | iterations | integrations | wall time [s] (median of {repeats}) | QP [s] | QPs | evaluation [s] | verification | objective | published | rel. error |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (stem, published, source) in MISSIONS {
         if !only.is_empty() && !only.iter().any(|o| o == stem) {
             continue;
@@ -51,7 +56,7 @@ fn main() {
             let program = match check_file(&path, &ocp::cli::options_from_env(), &mut sources) {
                 Ok(p) => p,
                 Err(_) => {
-                    println!("| {stem} | does not check | | | | | | |");
+                    println!("| {stem} | does not check | | | | | | | | | | |");
                     break;
                 }
             };
@@ -65,11 +70,17 @@ fn main() {
         };
         times.sort_by(f64::total_cmp);
         let median = times[times.len() / 2];
+        let r = &outcome.result;
         println!(
-            "| {stem} | {:?} | {} | {} | {median:.3} | {:.9} | {published} ({source}) | {:.1e} |",
-            outcome.result.status,
+            "| {stem} | {} | {} | {} | {median:.3} | {:.2} | {} | {:.2} | {} ({:.1e}) | {:.9} | {published} ({source}) | {:.1e} |",
+            r.status,
             outcome.iterations,
             outcome.shooting.integrations,
+            r.qp_time,
+            r.qp_solves,
+            r.evaluation_time,
+            if outcome.verification.passed { "passed" } else { "FAILED" },
+            outcome.verification.max_violation,
             outcome.objective,
             ((outcome.objective - published) / published).abs()
         );

@@ -46,6 +46,9 @@ pub struct QpLayout {
     fix_row: Vec<Option<usize>>,
     ub_row: Vec<Option<usize>>,
     lb_row: Vec<Option<usize>>,
+    /// Elastic slack columns of each row's lower and upper side (elastic layout only).
+    slack_lo: Vec<Option<usize>>,
+    slack_up: Vec<Option<usize>>,
     a_col_ptr: Vec<usize>,
     a_row_idx: Vec<usize>,
     a_source: Vec<Source>,
@@ -85,6 +88,8 @@ pub struct QpSolution {
     pub nu: Vec<f64>,
     /// Sum of the elastic slacks (0 for the normal QP).
     pub slack_sum: f64,
+    /// The elastic slacks of each row, both sides added (empty for the normal QP).
+    pub row_slacks: Vec<f64>,
     pub iterations: u32,
     pub primal_residual: f64,
     pub dual_residual: f64,
@@ -270,6 +275,8 @@ impl QpLayout {
             fix_row,
             ub_row,
             lb_row,
+            slack_lo,
+            slack_up,
             a_col_ptr,
             a_row_idx,
             a_source,
@@ -383,6 +390,7 @@ impl QpLayout {
             lambda: Vec::new(),
             nu: Vec::new(),
             slack_sum: 0.0,
+            row_slacks: Vec::new(),
             iterations: 0,
             primal_residual: f64::INFINITY,
             dual_residual: f64::INFINITY,
@@ -431,12 +439,21 @@ impl QpLayout {
             .map(|j| zr(self.fix_row[j]) + zr(self.ub_row[j]) - zr(self.lb_row[j]))
             .collect();
         let slack_sum = sol.x[self.n_vars..].iter().map(|s| s.max(0.0)).sum();
+        let slack = |c: Option<usize>| c.map_or(0.0, |c| sol.x[self.n_vars + c].max(0.0));
+        let row_slacks = if self.n_slacks == 0 {
+            Vec::new()
+        } else {
+            (0..self.n_cons)
+                .map(|i| slack(self.slack_lo[i]) + slack(self.slack_up[i]))
+                .collect()
+        };
         QpSolution {
             status,
             step: sol.x[..self.n_vars].to_vec(),
             lambda,
             nu,
             slack_sum,
+            row_slacks,
             iterations: sol.iterations,
             primal_residual: sol.r_prim,
             dual_residual: sol.r_dual,

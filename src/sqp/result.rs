@@ -68,7 +68,7 @@ pub struct SqpResult {
     pub elastic_iterations: usize,
     /// Steps accepted through a second-order correction.
     pub second_order_corrections: usize,
-    /// Final l1 merit penalty (scaled).
+    /// Largest penalty weight of the final l1 merit (scaled; one weight per row).
     pub merit_penalty: f64,
     /// Wall time of the whole solve, of the QPs (Clarabel set-up and solve) and of the NLP
     /// evaluations, in seconds.

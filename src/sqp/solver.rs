@@ -12,7 +12,9 @@
 
 use super::hessian::{blocks_covering, is_partition, HessianApprox, UpdateSummary};
 use super::log::{IterationLog, LogRow};
-use super::merit::{directional_derivative, merit, next_step_length, update_penalty};
+use super::merit::{
+    directional_derivative, merit, next_step_length, row_violations, update_weights,
+};
 use super::qp::{QpBounds, QpData, QpLayout, QpOptions, QpSolution};
 use super::result::SqpResult;
 use super::scaling::{ScaledNlp, Scaling};
@@ -251,8 +253,9 @@ struct Step {
     d: Vec<f64>,
     lambda: Vec<f64>,
     nu: Vec<f64>,
-    /// Linearised l1 violation the step leaves (elastic slacks).
-    linear_violation: f64,
+    /// Linearised violation the step leaves in each row (elastic slacks; empty for a step of
+    /// the normal QP).
+    linear_violations: Vec<f64>,
     elastic: bool,
     status: SolverStatus,
     qp_iterations: u32,
@@ -466,7 +469,11 @@ pub fn solve_from(
     let mut hessian_upper = Vec::with_capacity(qps.normal.p_nnz());
     let mut hessian_values = vec![0.0; hessian_pattern.as_ref().map_or(0, |p| p.nnz())];
 
+    // Penalty weights of the merit, one per row (merit.rs); `penalty` is the largest, for the
+    // log and the result.
+    let mut weights = vec![0.0f64; m];
     let mut penalty = 0.0f64;
+    let mut violations = Vec::with_capacity(m);
     let mut elastic_weight = settings.elastic_penalty;
     let mut iteration = 0usize;
     let mut acceptable_count = 0usize;
@@ -474,10 +481,11 @@ pub fn solve_from(
     let mut soc_accepted = 0usize;
     let mut just_reset = false;
     let mut last = LastIteration::default();
-    // (objective, l1 violation) of the last accepted points, for the nonmonotone
+    // (objective, violation of each row) of the last accepted points, for the nonmonotone
     // reference merit of the line search (a remedy for the Maratos effect next to the
     // second-order correction).
-    let mut history: std::collections::VecDeque<(f64, f64)> = std::collections::VecDeque::new();
+    let mut history: std::collections::VecDeque<(f64, Vec<f64>)> =
+        std::collections::VecDeque::new();
     log.table_header();
 
     let status = loop {
@@ -583,8 +591,14 @@ pub fn solve_from(
         }
 
         // Stage 5: penalty update and line search on the l1 merit.
-        let largest_multiplier = inf_norm(&step.lambda);
-        penalty = update_penalty(penalty, largest_multiplier);
+        let (largest, row) = update_weights(&mut weights, &step.lambda);
+        if largest > penalty && log.level >= 2 {
+            log.detail(&format!(
+                "largest penalty weight {largest:.3e}: row {row} (multiplier {:.3e})",
+                step.lambda.get(row).copied().unwrap_or(0.0)
+            ));
+        }
+        penalty = largest;
         let d_norm = inf_norm(&step.d);
         let x_norm = inf_norm(&state.x);
         if d_norm <= 1e-15 * (1.0 + x_norm) && !step.elastic {
@@ -604,11 +618,17 @@ pub fn solve_from(
             }
             break SqpStatus::LineSearchFailure;
         }
-        history.push_front((state.f, theta));
+        row_violations(
+            &state.g,
+            kkt_bounds.g_lower,
+            kkt_bounds.g_upper,
+            &mut violations,
+        );
+        history.push_front((state.f, violations.clone()));
         history.truncate(NONMONOTONE_MEMORY);
         let reference = history
             .iter()
-            .map(|&(f, th)| merit(f, th, penalty))
+            .map(|(f, v)| merit(*f, v, &weights))
             .fold(f64::NEG_INFINITY, f64::max);
         let search = line_search(
             &mut problem,
@@ -617,8 +637,8 @@ pub fn solve_from(
             &state,
             &step,
             &hessian_upper,
-            penalty,
-            theta,
+            &weights,
+            &violations,
             reference,
             settings,
             time_left,
@@ -711,6 +731,45 @@ pub fn solve_from(
             merit: accepted.merit,
         };
     };
+
+    // Final correction: a converged point that is not exactly feasible gets one full QP step
+    // (a Newton step on the active set, which squares the violation), kept only when the new
+    // point passes the convergence test as well. Without it the last iterate's violation is
+    // whatever the previous step left below the scaled tolerance: on HS106, whose rows hold
+    // terms of 1e7, 1.2e-8 in the rows' own units.
+    if status == SqpStatus::Converged {
+        let elapsed = started.elapsed().as_secs_f64();
+        let before = measure(&state, &kkt_bounds, &mut work);
+        if before.primal > 0.0 && elapsed < settings.time_limit {
+            let correction = final_correction(
+                &mut problem,
+                &mut qps,
+                &qp_bounds,
+                &kkt_bounds,
+                &state,
+                &hessian_upper,
+                &tolerances,
+                settings.time_limit - elapsed,
+                &mut work,
+            );
+            if let Some((corrected, qp_iterations)) = correction {
+                state = corrected;
+                iteration += 1;
+                let last = LastIteration {
+                    qp_status: "final".into(),
+                    qp_iterations,
+                    step_length: 1.0,
+                    merit: state.f,
+                    ..LastIteration::default()
+                };
+                let measures = measure(&state, &kkt_bounds, &mut work);
+                log_row(
+                    &mut log, &problem, &state, &measures, &last, penalty, iteration, started,
+                    &mut work,
+                );
+            }
+        }
+    }
 
     let measures = measure(&state, &kkt_bounds, &mut work);
     if settings.print_level >= 1 {
@@ -874,7 +933,7 @@ fn compute_step(
             d: sol.step,
             lambda: sol.lambda,
             nu: sol.nu,
-            linear_violation: 0.0,
+            linear_violations: Vec::new(),
             elastic: false,
             status: sol.status,
             qp_iterations: sol.iterations,
@@ -951,7 +1010,7 @@ fn compute_step(
         d: sol.step,
         lambda: sol.lambda,
         nu: sol.nu,
-        linear_violation: sol.slack_sum,
+        linear_violations: sol.row_slacks,
         elastic: true,
         status: sol.status,
         qp_iterations: iterations,
@@ -1014,8 +1073,8 @@ fn line_search(
     state: &State,
     step: &Step,
     hessian_upper: &[f64],
-    penalty: f64,
-    theta: f64,
+    weights: &[f64],
+    violations: &[f64],
     reference_merit: f64,
     settings: &SqpSettings,
     time_left: f64,
@@ -1023,13 +1082,14 @@ fn line_search(
 ) -> Result<Option<Accepted>, crate::nlp::EvalError> {
     let n = state.x.len();
     let m = state.g.len();
-    let phi_0 = merit(state.f, theta, penalty);
+    let phi_0 = merit(state.f, violations, weights);
     let mut derivative = directional_derivative(
         dot(&state.grad, &step.d),
-        theta,
-        step.linear_violation,
-        penalty,
+        violations,
+        &step.linear_violations,
+        weights,
     );
+    let mut trial_violations = Vec::with_capacity(m);
     if derivative >= 0.0 {
         // Rounding in the QP answer: fall back on the curvature term, which is negative
         // for any nonzero step of a convex QP.
@@ -1049,8 +1109,13 @@ fn line_search(
         let trial = problem.eval_functions(&x_trial, &mut g_trial);
         let phi_trial = match trial {
             Ok(f) => {
-                let (_, th) = violation(&g_trial, bounds.g_lower, bounds.g_upper);
-                let phi = merit(f, th, penalty);
+                row_violations(
+                    &g_trial,
+                    bounds.g_lower,
+                    bounds.g_upper,
+                    &mut trial_violations,
+                );
+                let phi = merit(f, &trial_violations, weights);
                 if phi <= phi_ref + settings.armijo_constant * alpha * derivative {
                     return Ok(Some(Accepted {
                         x: x_trial,
@@ -1093,8 +1158,13 @@ fn line_search(
                 }
                 let mut g_soc = vec![0.0; m];
                 if let Ok(f) = problem.eval_functions(&x_soc, &mut g_soc) {
-                    let (_, th) = violation(&g_soc, bounds.g_lower, bounds.g_upper);
-                    let phi = merit(f, th, penalty);
+                    row_violations(
+                        &g_soc,
+                        bounds.g_lower,
+                        bounds.g_upper,
+                        &mut trial_violations,
+                    );
+                    let phi = merit(f, &trial_violations, weights);
                     if phi <= phi_ref + settings.armijo_constant * derivative {
                         return Ok(Some(Accepted {
                             x: x_soc,
@@ -1120,6 +1190,60 @@ fn line_search(
             return Ok(None);
         }
     }
+}
+
+/// The final correction step at a converged `state`: the full step of the normal QP, with
+/// the QP's multipliers. `None` when the QP or an evaluation fails, or when the new point is
+/// not converged or not less violated.
+#[allow(clippy::too_many_arguments)]
+fn final_correction(
+    problem: &mut ScaledNlp<'_>,
+    qps: &mut Qps,
+    bounds: &QpBounds<'_>,
+    kkt_bounds: &KktBounds<'_>,
+    state: &State,
+    hessian_upper: &[f64],
+    tolerances: &KktTolerances,
+    time_left: f64,
+    work: &mut [f64],
+) -> Option<(State, u32)> {
+    if hessian_upper.len() != qps.normal.p_nnz() {
+        return None;
+    }
+    let data = QpData {
+        x: &state.x,
+        constraint_constant: &state.g,
+        jac_values: &state.jac,
+        gradient: &state.grad,
+        hessian_upper,
+        slack_weight: 0.0,
+    };
+    let sol = qps.solve(false, &data, bounds, time_left);
+    if !usable(sol.status) {
+        return None;
+    }
+    let n = state.x.len();
+    let x: Vec<f64> = (0..n)
+        .map(|j| (state.x[j] + sol.step[j]).clamp(bounds.x_lower[j], bounds.x_upper[j]))
+        .collect();
+    let mut g = vec![0.0; state.g.len()];
+    let f = problem.eval_functions(&x, &mut g).ok()?;
+    let mut grad = vec![0.0; n];
+    let mut jac = vec![0.0; state.jac.len()];
+    problem.eval_derivatives(&x, &mut grad, &mut jac).ok()?;
+    let corrected = State {
+        x,
+        f,
+        g,
+        grad,
+        jac,
+        lambda: sol.lambda,
+        nu: sol.nu,
+    };
+    let before = measure(state, kkt_bounds, work);
+    let after = measure(&corrected, kkt_bounds, work);
+    (tolerances.level(&after) == KktLevel::Converged && after.primal < before.primal)
+        .then_some((corrected, sol.iterations))
 }
 
 fn finish_early(

@@ -188,7 +188,7 @@ pub fn assemble(
     let order = program.phase_order();
     let skipped = |c: &ir::Constraint| c.name.as_ref().is_some_and(|n| options.without.contains(n));
 
-    // ---- Globals: parameters, phase times, control knots, integrals (one block) ----------
+    // ---- Globals: parameters, phase times, integrals (one block) -------------------------
     let mut param_vars = Vec::new();
     for (k, p) in program.params.iter().enumerate() {
         let fixed = options
@@ -331,6 +331,8 @@ pub fn assemble(
 
     // ---- Phases: nodes, controls, integrals, tapes ---------------------------------------
     let mut phases: Vec<PhasePlan> = Vec::new();
+    // Per phase in plan order, per control.
+    let mut knot_specs: Vec<Vec<KnotSpec>> = Vec::new();
     let mut plan_of_phase = vec![usize::MAX; program.phases.len()];
     for &pid in &order {
         let phase = &program.phases[pid];
@@ -354,6 +356,7 @@ pub fn assemble(
         node_tau.sort_by(f64::total_cmp);
         let duration_const = times.duration[pid].as_constant();
         let mut controls = Vec::new();
+        let mut phase_knot_specs = Vec::new();
         for cp in &phase.controls {
             let c = &model.controls[cp.control];
             let bounds = bounds_of(program, &c.bounds);
@@ -401,23 +404,22 @@ pub fn assemble(
                 ir::ControlKind::Linear => Kind::Linear,
             };
             let n_values = ControlGrid::n_values(kind, knots.len());
-            let nominal = nominal_of(bounds, 0.0);
-            let knot_vars = (0..n_values)
-                .map(|k| {
-                    vars.add(
-                        bounds,
-                        default_in(bounds),
-                        nominal,
-                        label(
-                            &phase.name,
-                            Some(k),
-                            format!("{} knot {k}", c.name),
-                            Some(cp.span),
-                            unit_of(c.dim),
-                        ),
-                    )
-                })
-                .collect();
+            // The knot variables are allocated in the Hessian block of the first shooting
+            // interval that uses them (`allocate_knots`), not among the globals: a knot used
+            // by one interval then needs no local copy, and the global block holds no
+            // variables that enter the NLP only linearly (whose zero curvature made a dense
+            // block of the QP's Hessian, and whose copies doubled the control variables).
+            phase_knot_specs.push(KnotSpec {
+                nominal: nominal_of(bounds, 0.0),
+                label: label(
+                    &phase.name,
+                    None,
+                    c.name.clone(),
+                    Some(cp.span),
+                    unit_of(c.dim),
+                ),
+            });
+            let knot_vars = vec![UNALLOCATED; n_values];
             controls.push(ControlGrid {
                 name: c.name.clone(),
                 kind,
@@ -499,6 +501,7 @@ pub fn assemble(
         let (guess_tape, _) =
             lower::lower_phase_functions(program, pid, &guess_refs, &guess_name_refs, library)?;
         plan_of_phase[pid] = phases.len();
+        knot_specs.push(phase_knot_specs);
         phases.push(PhasePlan {
             phase: pid,
             name: phase.name.clone(),
@@ -718,6 +721,14 @@ pub fn assemble(
                     })
                     .collect()
             };
+            // Knots first used here become variables of this block.
+            allocate_knots(
+                &mut phases[plan_index],
+                &pieces,
+                &knot_specs[plan_index],
+                &mut vars,
+            );
+            let p = &phases[plan_index];
             // q slots: the knot variables these pieces use, in first-use order.
             let mut slots: Vec<usize> = Vec::new();
             for sub in &pieces {
@@ -1069,6 +1080,16 @@ pub fn assemble(
 
     // ---- Mission block ---------------------------------------------------------------------
     loc.start_block(&vars);
+    // Knots no interval uses (none for the grids the checker accepts) still get a variable.
+    for (phase, specs) in phases.iter_mut().zip(&knot_specs) {
+        for (grid, spec) in phase.controls.iter_mut().zip(specs) {
+            for k in 0..grid.knot_vars.len() {
+                if grid.knot_vars[k] == UNALLOCATED {
+                    grid.knot_vars[k] = add_knot(grid, k, spec, &mut vars);
+                }
+            }
+        }
+    }
     let mut input_affine = Vec::new();
     for input in &mission_tape.inputs {
         let a = mission_input_affine(input, &phases, &plan_of_phase, &param_vars)?;
@@ -1099,6 +1120,48 @@ pub fn assemble(
         param_names: program.params.iter().map(|p| p.name.clone()).collect(),
         separable: options.separable,
     })
+}
+
+/// Marks a knot whose variable is not allocated yet.
+const UNALLOCATED: usize = usize::MAX;
+
+/// What a control's knot variables are made from when they are allocated.
+struct KnotSpec {
+    nominal: f64,
+    /// Phase, control name (the knot number is added), span and unit.
+    label: RowLabel,
+}
+
+fn add_knot(c: &ControlGrid, k: usize, spec: &KnotSpec, vars: &mut Variables) -> usize {
+    let mut label = spec.label.clone();
+    label.node = Some(k);
+    label.name = format!("{} knot {k}", spec.label.name);
+    vars.add(c.bounds, default_in(c.bounds), spec.nominal, label)
+}
+
+/// Allocates, in the current block, the knot variables of `pieces` not allocated yet.
+fn allocate_knots(
+    phase: &mut PhasePlan,
+    pieces: &[Vec<(f64, f64, super::controls::Piece)>],
+    specs: &[KnotSpec],
+    vars: &mut Variables,
+) {
+    use super::controls::Piece;
+    for sub in pieces {
+        for (ci, piece) in sub.iter().enumerate() {
+            let knots = match piece.2 {
+                Piece::Fixed(_) => vec![],
+                Piece::Constant(k) => vec![k],
+                Piece::Linear(a, b) => vec![a, b],
+            };
+            for k in knots {
+                if phase.controls[ci].knot_vars[k] == UNALLOCATED {
+                    phase.controls[ci].knot_vars[k] =
+                        add_knot(&phase.controls[ci], k, &specs[ci], vars);
+                }
+            }
+        }
+    }
 }
 
 fn piece_vars(c: &ControlGrid, piece: &(f64, f64, super::controls::Piece)) -> Vec<usize> {

@@ -146,8 +146,11 @@ impl Localiser {
         }
         let mut label = vars.labels[var].clone();
         label.name = format!("{} (local copy)", label.name);
+        // The copy has no bounds of its own: the original's bounds and the copy row already
+        // keep it in range, and a second copy of an active bound would make the active set
+        // linearly dependent (the QP multipliers of such a pair are not unique).
         let copy = vars.add(
-            (vars.lower[var], vars.upper[var]),
+            (f64::NEG_INFINITY, f64::INFINITY),
             vars.guess[var],
             vars.nominal[var],
             label.clone(),

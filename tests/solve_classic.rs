@@ -1,0 +1,125 @@
+//! Every classic mission solved end to end as a user runs it: check, transcribe and solve
+//! with the mission's own settings and guess (`solve::solve_mission`), then the status, the
+//! verification by re-integration and the optimum against its published value.
+//!
+//! Published values and their sources are in each mission's header comment; the tolerances
+//! are those of issue 6. Goddard ends `Acceptable`, not `Converged`: its thrust has a
+//! singular arc, on which the quasi-Newton Hessian of the flat directions converges only
+//! linearly (docs/solver.md, "Classic missions"); its objective is still within 1e-5 of the
+//! published one, more than ten times inside its tolerance.
+
+use ocp::check::{check_file, CheckOptions};
+use ocp::diag::SourceMap;
+use ocp::solve::{solve_mission, MissionOutcome, SolveConfig};
+use ocp::sqp::SqpStatus;
+use std::path::Path;
+
+fn solve(path: &str) -> MissionOutcome {
+    let mut sources = SourceMap::new();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    let program = match check_file(&root, &CheckOptions::default(), &mut sources) {
+        Ok(p) => p,
+        Err(d) => panic!("{path} does not check: {d:?}"),
+    };
+    let library = match ocp::builtins::BuiltinLibrary::new(None) {
+        Ok(l) => l,
+        Err(e) => panic!("the built-in library: {e:?}"),
+    };
+    let config = match SolveConfig::from_program(&program) {
+        Ok(c) => c,
+        Err(m) => panic!("{path}: settings: {m}"),
+    };
+    match solve_mission(&program, &library, &config, None, &mut std::io::sink()) {
+        Ok(o) => o,
+        Err(d) => panic!("{path} does not transcribe: {d:?}"),
+    }
+}
+
+/// Status first, then the verification, then the optimum (docs/style.md, rule 8).
+fn check(path: &str, accepted: &[SqpStatus], published: f64, tolerance: f64) {
+    let outcome = solve(path);
+    let status = &outcome.result.status;
+    let summary = format!(
+        "{path}: status {status}, {} iterations, objective {:.10}, verification {}",
+        outcome.iterations, outcome.objective, outcome.verification.message
+    );
+    assert!(accepted.contains(status), "{summary}");
+    assert!(
+        outcome.steps.iter().all(|s| accepted.contains(&s.status)),
+        "{summary}"
+    );
+    assert!(
+        outcome.verification.passed,
+        "{summary}: largest violation {:.2e} of the scale (tolerance {:.0e})",
+        outcome.verification.max_violation, outcome.verification.tolerance
+    );
+    let error = ((outcome.objective - published) / published).abs();
+    assert!(
+        error <= tolerance,
+        "{summary}: published {published}, relative error {error:.2e} > {tolerance:.0e}"
+    );
+}
+
+const CONVERGED: &[SqpStatus] = &[SqpStatus::Converged];
+
+#[test]
+fn brachistochrone() {
+    check(
+        "models/classic/brachistochrone.ocp",
+        CONVERGED,
+        0.824759143,
+        1e-6,
+    );
+}
+
+#[test]
+fn goddard() {
+    check(
+        "models/classic/goddard.ocp",
+        &[SqpStatus::Converged, SqpStatus::Acceptable],
+        1.01283,
+        1e-4,
+    );
+}
+
+#[test]
+fn orbit_raising() {
+    check(
+        "models/classic/orbit_raising.ocp",
+        CONVERGED,
+        1.5252777,
+        2e-5,
+    );
+}
+
+#[test]
+fn moon_lander() {
+    check("models/classic/moon_lander.ocp", CONVERGED, 0.3953, 1e-3);
+}
+
+#[test]
+fn bryson_denham() {
+    check("models/classic/bryson_denham.ocp", CONVERGED, 4.0, 1e-3);
+}
+
+#[test]
+fn hypersensitive() {
+    check(
+        "models/classic/hypersensitive.ocp",
+        CONVERGED,
+        1.6730939784,
+        1e-5,
+    );
+}
+
+#[test]
+fn delta3() {
+    check("models/classic/delta3.ocp", CONVERGED, 7529.712, 1e-4);
+}
+
+#[test]
+fn ascent2d() {
+    // The peer's value (CasADi + IPOPT, N = 100, /work/shared/peers/RESULTS-2026-12-14.md);
+    // the problem is made up, so there is no published optimum.
+    check("models/classic/ascent2d.ocp", CONVERGED, 2592.7, 1e-3);
+}
