@@ -1,5 +1,8 @@
 //! Bench: the Delta III right-hand side, and the right-hand side with its full Jacobian
 //! (7 x 10), on the tape and in hand-written Rust of the same equations, in the same run.
+//! The tape is built with the graph API (`tests/tape_common`); the same dynamics lowered from
+//! `models/classic/delta3.ocp` (what the integrator runs: 13 inputs, thrust and mass flow being
+//! arguments, so a 7 x 13 Jacobian) are timed too.
 //! Prints nanoseconds per call and the tape / hand-written ratios.
 //!
 //! Run: `cargo bench --bench tape_delta3` (add `-- --quick` for a short run).
@@ -7,10 +10,14 @@
 #[path = "../tests/tape_common/mod.rs"]
 mod tape_common;
 
-use ocp::tape::{JacobianStrategy, TapeWorkspace};
+use ocp::check::{check_file, CheckOptions};
+use ocp::diag::SourceMap;
+use ocp::lower::lower_model_rhs;
+use ocp::tape::{JacobianStrategy, Tape, TapeWorkspace};
 use std::hint::black_box;
+use std::path::Path;
 use std::time::Instant;
-use tape_common::{delta3_point, delta3_rhs, delta3_rhs_jacobian, delta3_tape};
+use tape_common::{delta3_point, delta3_rhs, delta3_rhs_jacobian, delta3_tape, MDOT, THRUST};
 
 /// Best of `rounds` timings, in nanoseconds per call. Each round is short (about 0.2 ms) so
 /// that on a shared, loaded machine some rounds run without being preempted; the minimum over
@@ -31,6 +38,37 @@ fn time_per_call(rounds: usize, mut f: impl FnMut(usize)) -> f64 {
         best = best.min(start.elapsed().as_nanos() as f64 / iterations as f64);
     }
     best
+}
+
+/// The Delta III dynamics lowered from the model file, and its input vector at
+/// `delta3_point()` (states, controls, then thrust and mass flow as arguments).
+fn lowered_delta3() -> (Tape, Vec<f64>, usize) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/classic/delta3.ocp");
+    let mut sources = SourceMap::new();
+    let program = match check_file(&root, &CheckOptions::default(), &mut sources) {
+        Ok(program) => program,
+        Err(diagnostics) => panic!("delta3.ocp does not check: {diagnostics:?}"),
+    };
+    let id = program
+        .models
+        .iter()
+        .position(|m| m.name == "delta3")
+        .expect("the file defines the delta3 model");
+    let library = ocp::builtins::BuiltinLibrary::new(None).expect("no data to load");
+    let (tape, layout) = lower_model_rhs(&program, id, &library).expect("delta3 lowers");
+    let x = delta3_point();
+    let mut inputs = vec![0.0; tape.n_inputs()];
+    for (i, &v) in x.iter().enumerate() {
+        let at = if i < 7 {
+            layout.state(i)
+        } else {
+            layout.control(i - 7)
+        };
+        inputs[at] = v;
+    }
+    inputs[layout.arg(0)] = THRUST;
+    inputs[layout.arg(1)] = MDOT;
+    (tape, inputs, layout.state(3))
 }
 
 fn main() {
@@ -89,6 +127,25 @@ fn main() {
             .expect("finite");
         sink += black_box(jac)[33];
     });
+    let (lowered, mut inputs, vx) = lowered_delta3();
+    let mut lowered_ws = TapeWorkspace::new(&lowered);
+    let (m, n) = (lowered.n_outputs(), lowered.n_inputs());
+    let (mut f, mut jac) = (vec![0.0; m], vec![0.0; m * n]);
+    let vx0 = inputs[vx];
+    let lowered_rhs = time_per_call(rounds, |i| {
+        inputs[vx] = vx0 + (i & 1023) as f64 * 1e-3;
+        lowered
+            .eval(&mut lowered_ws, black_box(&inputs), &mut f)
+            .expect("finite");
+        sink += black_box(&f)[4];
+    });
+    let lowered_jac = time_per_call(rounds, |i| {
+        inputs[vx] = vx0 + (i & 1023) as f64 * 1e-3;
+        lowered
+            .jacobian(&mut lowered_ws, black_box(&inputs), &mut f, &mut jac)
+            .expect("finite");
+        sink += black_box(&jac)[33];
+    });
 
     println!(
         "Delta III phase-1 dynamics: {} instructions, {} inputs, {} outputs",
@@ -97,8 +154,10 @@ fn main() {
         tape.n_outputs()
     );
     let (n_coef, n_terms) = tape.jacobian_plan_size();
+    let (n_steps, n_dispatches) = tape.jacobian_program_size();
     println!(
-        "sparse Jacobian plan: {n_coef} coefficient operations, {n_terms} tangent multiply-adds"
+        "sparse Jacobian plan: {n_coef} coefficient operations, {n_terms} tangent multiply-adds; \
+         program: {n_steps} steps in {n_dispatches} dispatches"
     );
     println!("{:<34} {:>10} {:>8}", "", "ns/call", "ratio");
     println!("{:<34} {:>10.1}", "hand-written RHS", hand_rhs);
@@ -122,6 +181,18 @@ fn main() {
         format!("tape RHS + Jacobian (chosen: {chosen:?})"),
         tape_chosen,
         tape_chosen / hand_jac
+    );
+    println!(
+        "{:<34} {:>10.1} {:>8.2}",
+        "lowered delta3.ocp RHS",
+        lowered_rhs,
+        lowered_rhs / hand_rhs
+    );
+    println!(
+        "{:<34} {:>10.1} {:>8.2}",
+        format!("lowered delta3.ocp RHS + Jacobian ({m} x {n})"),
+        lowered_jac,
+        lowered_jac / hand_jac
     );
     black_box(sink);
 }

@@ -35,7 +35,9 @@ fn point_for(op: Op, raw: &[f64; 3]) -> Option<Vec<f64>> {
             vec![4.0 * a, 4.0 * b]
         }
         Op::Atan2 | Op::Hypot => {
-            if a.abs() + b.abs() < 0.1 {
+            // atan2(y, x) jumps by 2 pi across y = 0 for x < 0: keep finite differences off
+            // the branch cut as well as off the origin.
+            if a.abs() + b.abs() < 0.1 || (op == Op::Atan2 && b < 0.0 && a.abs() < 0.05) {
                 return None;
             }
             vec![3.0 * a, 3.0 * b]

@@ -68,6 +68,10 @@ pub struct Tape {
     pub(crate) max_call_args: usize,
     pub(crate) jacobian_plan: JacobianPlan,
     pub(crate) strategy: JacobianStrategy,
+    /// A hash of what a workspace is made from (slots, constants, instructions, outputs): a
+    /// workspace seeds constants, coefficients and tangents once, so it must be used with the
+    /// tape it was made for, or an identical one.
+    pub(crate) fingerprint: u64,
 }
 
 impl Tape {
@@ -134,6 +138,13 @@ impl Tape {
     /// tangent multiply-adds) per evaluation.
     pub fn jacobian_plan_size(&self) -> (usize, usize) {
         self.jacobian_plan.size()
+    }
+
+    /// Size of the program that runs the sparse-forward Jacobian (values, partials,
+    /// coefficients and tangents): (steps, dispatches per evaluation; a dispatch runs up to 4
+    /// steps of one kind, see `fused.rs`).
+    pub fn jacobian_program_size(&self) -> (usize, usize) {
+        self.jacobian_plan.program_size()
     }
 
     pub fn jacobian_strategy(&self) -> JacobianStrategy {
@@ -294,10 +305,26 @@ pub fn compile(graph: &Graph, outputs: &[NodeId]) -> Result<Tape, GraphError> {
         max_call_args,
         jacobian_plan: JacobianPlan::default(),
         strategy: JacobianStrategy::SparseForward,
+        fingerprint: 0,
     };
+    tape.fingerprint = fingerprint(&tape);
     tape.jacobian_plan = JacobianPlan::build(&tape);
     tape.strategy = tape.jacobian_plan.choose_strategy(&tape);
     Ok(tape)
+}
+
+/// The `fingerprint` of a [`Tape`] (see the field).
+fn fingerprint(tape: &Tape) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (tape.n_inputs, tape.n_slots, &tape.outputs, &tape.call_args).hash(&mut h);
+    for c in &tape.constants {
+        c.to_bits().hash(&mut h);
+    }
+    for instr in &tape.instrs {
+        (instr.op, instr.args, instr.n_args, instr.out).hash(&mut h);
+    }
+    h.finish()
 }
 
 /// Fuses `a * b + c` and `a * b - c` where the product is used nowhere else (not an output,

@@ -3,18 +3,25 @@
 //! many adjoint directions; forward-over-reverse second order (Hessian–vector products of
 //! `w^T f`); and the dense Jacobian fast path. No call allocates, except to build an error.
 //!
-//! Every mode first runs one sweep that computes the values and the local partials of every
-//! instruction into the workspace (see `op.rs` for where those are defined), then propagates.
-//! Contributions through a zero local partial are skipped, so that the untaken branch of a
-//! `select` (which may hold a NaN, e.g. `sqrt` of a negative in a guarded branch) never
-//! reaches a derivative.
+//! Forward, reverse and second-order modes first run one sweep that computes the values and the
+//! local partials of every instruction into the workspace (see `op.rs` for where those are
+//! defined), then propagate. Values alone ([`Tape::eval`]) and the sparse-forward Jacobian (the
+//! strategy `compile` picks on the models measured, and [`Tape::jacobian_sparse`]) run the
+//! scheduled program of `fused.rs` instead, which computes values, partials and tangents in
+//! one pass. Contributions through a zero local partial are skipped, so that the untaken
+//! branch of a `select` (which may hold a NaN, e.g. `sqrt` of a negative in a guarded branch)
+//! never reaches a derivative.
+//!
+//! A workspace holds what is the same at every evaluation of its tape (the constants'
+//! slots, constant coefficients and tangents), so it is checked to belong to the tape (by
+//! the tape's fingerprint) on every call.
 //!
 //! Errors: non-finite results are detected cheaply on the outputs only; then (cold path) the
 //! first instruction that produced a non-finite value or partial, among those the outputs
 //! really depend on, is located and reported with its span and what went wrong.
 
 use super::compile::{Instr, JacobianStrategy, Tape};
-use super::op::{tri_index, tri_len, Op, FIRST_ORDER, SECOND_ORDER, VALUE_ONLY};
+use super::op::{tri_index, tri_len, Op, FIRST_ORDER, SECOND_ORDER};
 use crate::diag::Span;
 
 /// A failed evaluation: what went wrong and where it came from.
@@ -55,6 +62,8 @@ fn usage_error(message: String) -> EvalError {
 /// Buffers for evaluating one tape, sized once.
 #[derive(Clone, Debug)]
 pub struct TapeWorkspace {
+    /// The tape's fingerprint: the workspace holds the tape's constants and seeds.
+    fingerprint: u64,
     n_slots: usize,
     max_directions: usize,
     values: Vec<f64>,
@@ -63,7 +72,6 @@ pub struct TapeWorkspace {
     tangents: Vec<f64>,
     adjoints: Vec<f64>,
     adjoint_tangents: Vec<f64>,
-    sparse_tangents: Vec<f64>,
     call_scratch: Vec<f64>,
 }
 
@@ -81,20 +89,21 @@ impl TapeWorkspace {
             .max(tape.n_inputs)
             .max(tape.outputs.len())
             .max(1);
-        let mut sparse_tangents = vec![0.0; tape.jacobian_plan.n_tangents()];
-        tape.jacobian_plan.seed(tape.n_inputs, &mut sparse_tangents);
-        let mut d = vec![0.0; tape.d_len + tape.jacobian_plan.n_coefficients()];
-        tape.jacobian_plan.seed_coefficients(&mut d);
+        let mut d = vec![0.0; tape.jacobian_plan.buffer_len(tape)];
+        tape.jacobian_plan.seed(&mut d);
+        let mut values = vec![0.0; tape.n_slots];
+        let n_in = tape.n_inputs;
+        values[n_in..n_in + tape.constants.len()].copy_from_slice(&tape.constants);
         TapeWorkspace {
+            fingerprint: tape.fingerprint,
             n_slots: tape.n_slots,
             max_directions: k,
-            values: vec![0.0; tape.n_slots],
+            values,
             d,
             dd: vec![0.0; tape.dd_len],
             tangents: vec![0.0; tape.n_slots * k],
             adjoints: vec![0.0; tape.n_slots * k],
             adjoint_tangents: vec![0.0; tape.n_slots * k],
-            sparse_tangents,
             call_scratch: vec![0.0; tape.max_call_args],
         }
     }
@@ -132,9 +141,9 @@ fn check_len(what: &str, found: usize, expected: usize) -> Result<(), EvalError>
 
 impl Tape {
     fn check_workspace(&self, ws: &TapeWorkspace, n_directions: usize) -> Result<(), EvalError> {
-        if ws.n_slots != self.n_slots
-            || ws.d.len() != self.d_len + self.jacobian_plan.n_coefficients()
-            || ws.sparse_tangents.len() != self.jacobian_plan.n_tangents()
+        if ws.fingerprint != self.fingerprint
+            || ws.n_slots != self.n_slots
+            || ws.d.len() != self.jacobian_plan.buffer_len(self)
         {
             return Err(usage_error(
                 "workspace was made for another tape".to_string(),
@@ -158,7 +167,18 @@ impl Tape {
     ) -> Result<(), EvalError> {
         self.check_workspace(ws, 1)?;
         check_len("outputs", outputs.len(), self.outputs.len())?;
-        self.sweep::<VALUE_ONLY>(ws, inputs)?;
+        // The value steps of the scheduled program (see `fused.rs`): faster than the sweep.
+        self.load_inputs(ws, inputs)?;
+        let TapeWorkspace {
+            values,
+            d,
+            dd,
+            call_scratch,
+            ..
+        } = ws;
+        self.jacobian_plan
+            .run_values(self, values, d, dd, call_scratch)?;
+        self.check_output_values(ws)?;
         self.copy_outputs(ws, outputs);
         Ok(())
     }
@@ -242,18 +262,19 @@ impl Tape {
         self.check_workspace(ws, n.max(m))?;
         check_len("outputs", outputs.len(), m)?;
         check_len("jacobian", jacobian.len(), m * n)?;
-        self.sweep::<FIRST_ORDER>(ws, inputs)?;
-        self.copy_outputs(ws, outputs);
         match strategy {
             JacobianStrategy::SparseForward => {
-                let plan = &self.jacobian_plan;
-                plan.propagate(&mut ws.d, &mut ws.sparse_tangents);
-                if !plan.gather_dense(&ws.sparse_tangents, jacobian) {
+                // The fast path: one program computes the values too (no sweep).
+                self.sparse_forward(ws, inputs)?;
+                self.copy_outputs(ws, outputs);
+                if !self.jacobian_plan.dense(&ws.d, jacobian) {
                     return Err(self.diagnose(ws, Stage::First));
                 }
                 return Ok(());
             }
             JacobianStrategy::DenseForward => {
+                self.sweep::<FIRST_ORDER>(ws, inputs)?;
+                self.copy_outputs(ws, outputs);
                 self.propagate_forward(ws, Seeds::Identity, n);
                 for (row, &s) in self.outputs.iter().enumerate() {
                     let s = s as usize;
@@ -262,6 +283,8 @@ impl Tape {
                 }
             }
             JacobianStrategy::Reverse => {
+                self.sweep::<FIRST_ORDER>(ws, inputs)?;
+                self.copy_outputs(ws, outputs);
                 // Identity weights: adjoint direction k seeds output k.
                 ws.adjoints[..self.n_slots * m].fill(0.0);
                 for (row, &s) in self.outputs.iter().enumerate() {
@@ -296,14 +319,14 @@ impl Tape {
             .map(|&s| plan.deps_of(s as usize).len())
             .sum();
         check_len("jacobian values", values.len(), nnz)?;
-        self.sweep::<FIRST_ORDER>(ws, inputs)?;
+        self.sparse_forward(ws, inputs)?;
         self.copy_outputs(ws, outputs);
-        plan.propagate(&mut ws.d, &mut ws.sparse_tangents);
-        let mut k = 0;
-        for &s in &self.outputs {
-            let r = plan.range_of(s as usize);
-            values[k..k + r.len()].copy_from_slice(&ws.sparse_tangents[r.clone()]);
-            k += r.len();
+        let entries = self
+            .outputs
+            .iter()
+            .flat_map(|&s| plan.tangent_of(s as usize));
+        for (v, &at) in values.iter_mut().zip(entries) {
+            *v = ws.d[at as usize];
         }
         self.check_finite(ws, values, Stage::First)
     }
@@ -443,14 +466,31 @@ impl Tape {
         }
     }
 
+    /// The inputs into their slots (the constants' slots are filled when the workspace is
+    /// made, and nothing writes them).
+    fn load_inputs(&self, ws: &mut TapeWorkspace, inputs: &[f64]) -> Result<(), EvalError> {
+        check_len("inputs", inputs.len(), self.n_inputs)?;
+        ws.values[..self.n_inputs].copy_from_slice(inputs);
+        Ok(())
+    }
+
+    /// Fails with the first non-finite value the outputs depend on, if an output is not finite.
+    fn check_output_values(&self, ws: &TapeWorkspace) -> Result<(), EvalError> {
+        for &s in &self.outputs {
+            if !ws.values[s as usize].is_finite() {
+                return Err(self.diagnose(ws, Stage::Value));
+            }
+        }
+        Ok(())
+    }
+
     /// The values and (to `ORDER`) local partials of every instruction.
     fn sweep<const ORDER: u8>(
         &self,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
     ) -> Result<(), EvalError> {
-        check_len("inputs", inputs.len(), self.n_inputs)?;
-        let n_in = self.n_inputs;
+        self.load_inputs(ws, inputs)?;
         {
             // Plain slices, so that the loop does not reload the vectors through `ws`.
             let TapeWorkspace {
@@ -461,39 +501,57 @@ impl Tape {
                 ..
             } = ws;
             let (values, d, dd) = (&mut values[..], &mut d[..], &mut dd[..]);
-            values[..n_in].copy_from_slice(inputs);
-            values[n_in..n_in + self.constants.len()].copy_from_slice(&self.constants);
             for instr in &self.instrs {
-                let (d_off, dd_off) = (instr.d_offset as usize, instr.dd_offset as usize);
-                let value = match instr.op {
-                    Op::Table(_) | Op::Builtin(_) => {
-                        self.call::<ORDER>(instr, values, d, dd, call_scratch)?
-                    }
-                    op => {
-                        let x = [
-                            values[instr.args[0] as usize],
-                            values[instr.args[1] as usize],
-                            values[instr.args[2] as usize],
-                        ];
-                        // `compile` gives every instruction at least 3 partials and 6 second
-                        // partials, so these conversions of exact-length slices cannot fail.
-                        let d3: &mut [f64; 3] =
-                            (&mut d[d_off..d_off + 3]).try_into().expect("3 partials");
-                        let dd6: &mut [f64; 6] = (&mut dd[dd_off..dd_off + 6])
-                            .try_into()
-                            .expect("6 second partials");
-                        op.local::<ORDER>(&x, d3, dd6)
-                    }
-                };
-                values[instr.out as usize] = value;
+                values[instr.out as usize] =
+                    self.eval_instr::<ORDER>(instr, values, d, dd, call_scratch)?;
             }
         }
-        for &s in &self.outputs {
-            if !ws.values[s as usize].is_finite() {
-                return Err(self.diagnose(ws, Stage::Value));
+        self.check_output_values(ws)
+    }
+
+    /// Values, local partials, coefficients and tangents of the sparse-forward plan, in one
+    /// pass (see `jacobian.rs`, `fused.rs`).
+    fn sparse_forward(&self, ws: &mut TapeWorkspace, inputs: &[f64]) -> Result<(), EvalError> {
+        self.load_inputs(ws, inputs)?;
+        let TapeWorkspace {
+            values,
+            d,
+            dd,
+            call_scratch,
+            ..
+        } = ws;
+        self.jacobian_plan.run(self, values, d, dd, call_scratch)?;
+        self.check_output_values(ws)
+    }
+
+    /// The value of one instruction; its local partials (to `ORDER`) into `d` and `dd`.
+    #[inline(always)]
+    pub(super) fn eval_instr<const ORDER: u8>(
+        &self,
+        instr: &Instr,
+        values: &[f64],
+        d: &mut [f64],
+        dd: &mut [f64],
+        call_scratch: &mut [f64],
+    ) -> Result<f64, EvalError> {
+        let (d_off, dd_off) = (instr.d_offset as usize, instr.dd_offset as usize);
+        match instr.op {
+            Op::Table(_) | Op::Builtin(_) => self.call::<ORDER>(instr, values, d, dd, call_scratch),
+            op => {
+                let x = [
+                    values[instr.args[0] as usize],
+                    values[instr.args[1] as usize],
+                    values[instr.args[2] as usize],
+                ];
+                // `compile` gives every instruction at least 3 partials and 6 second
+                // partials, so these conversions of exact-length slices cannot fail.
+                let d3: &mut [f64; 3] = (&mut d[d_off..d_off + 3]).try_into().expect("3 partials");
+                let dd6: &mut [f64; 6] = (&mut dd[dd_off..dd_off + 6])
+                    .try_into()
+                    .expect("6 second partials");
+                Ok(op.local::<ORDER>(&x, d3, dd6))
             }
         }
-        Ok(())
     }
 
     /// A table lookup or builtin call inside the sweep.

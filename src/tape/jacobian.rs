@@ -12,24 +12,36 @@
 //! * each materialised slot becomes a few entries of a coefficient program (products of local
 //!   partials along its tree of eliminated slots, sums where two paths reach the same source);
 //!   partials that are constant (`add`, `sub`, `neg`, a product or quotient by a constant) are
-//!   multiplied at compile time, so they cost nothing at run time
-//!   and, for each of its tangent positions, a list of terms (coefficient, source position).
+//!   multiplied at compile time, so they cost nothing at run time; the two equal partials of a
+//!   square (`x * x`, `x * x + c`) are taken as one, doubled;
+//! * and, for each of its tangent positions, a list of terms (coefficient, source position).
 //!
-//! At run time this is two flat loops — scalar products, then one dot product per tangent
-//! position — with no search, no zero filling and no dispatch per vector operation.
-//! Coefficients live in the same buffer as the local partials (after them).
+//! What is the same at every point is done once, when the workspace is made: constant
+//! coefficients, and tangent positions whose terms are all constant (`v - w * r` has the
+//! constant tangent `(1, -w)`), are seeded and have no step. A position with one term from an
+//! input (whose tangent is 1) is that term's coefficient: it is read where the coefficient is,
+//! with no step. Coefficients and tangents live in the same buffer as the local partials
+//! (after them), so any of them can stand for a tangent position.
+//!
+//! At run time all of it is one program (`fused.rs`): for every instruction its value and
+//! local partials, by the operation's own definition (`Op::local`), and for every materialised
+//! slot its coefficients and tangent positions, scheduled together by level. There is no
+//! separate sweep: the values of a Jacobian evaluation come from the same program, and
+//! [`Tape::eval`] runs the program's value steps alone.
 //!
 //! A zero partial or coefficient ends its path even if what lies below is NaN, exactly as the
 //! other modes skip contributions through a zero partial (the untaken branch of a `select`).
 
 use super::compile::{JacobianStrategy, Tape};
-use super::op::Op;
+use super::eval::EvalError;
+use super::fused::{term, Program, Step};
+use super::op::{Op, FIRST_ORDER, VALUE_ONLY};
 use super::sparsity::slot_dependencies;
 use std::collections::HashMap;
 
-/// One scalar operation of the coefficient program.
+/// One scalar operation of the coefficient program (built per slot, then turned into steps).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum CoefOp {
+enum CoefOp {
     /// `buf[dst] = buf[a] * buf[b] * scale` (0 if either is 0).
     Mul {
         dst: u32,
@@ -54,28 +66,40 @@ enum Coef {
 
 #[derive(Clone, Debug, Default)]
 pub(crate) struct JacobianPlan {
-    /// `deps[offsets[s]..offsets[s + 1]]`: the inputs materialised slot `s` depends on; the
-    /// same range of the compact tangent array holds its tangent (empty for other slots).
+    /// `deps[offsets[s]..offsets[s + 1]]`: the inputs materialised slot `s` depends on (empty
+    /// for other slots); the same range of `location` says where its tangent is.
     offsets: Vec<u32>,
     deps: Vec<u32>,
-    /// The coefficient program, run once after the local partials are known.
-    coef_ops: Vec<CoefOp>,
-    /// For every tangent position after the inputs', in order, the terms
-    /// `terms[term_ends[p - 1]..term_ends[p]]`: (coefficient in `buf`, tangent position).
+    /// While building: every instruction's value step, each followed by the coefficient and
+    /// tangent steps of its slot if it is materialised; the terms of the `TanN` steps.
+    steps: Vec<Step>,
     terms: Vec<(u32, u32)>,
-    term_ends: Vec<u32>,
     /// Coefficient slots needed after the local partials.
     n_coefficients: usize,
-    /// Coefficient slots holding compile-time constants (seeded once per workspace).
-    constant_coefficients: Vec<(u32, f64)>,
-    /// Scalar products plus tangent multiply-adds per evaluation (cost estimate).
+    /// Coefficients that are the same at every point (seeded once per workspace).
+    coefficient_seeds: Vec<(u32, f64)>,
+    /// Tangent positions that are the same at every point: the inputs' (1) and those whose
+    /// terms are all constant (seeded once per workspace).
+    tangent_seeds: Vec<(u32, f64)>,
+    /// Coefficient operations and tangent terms run per evaluation (after folding).
+    n_coef_steps: usize,
+    n_terms: usize,
+    /// Scalar products plus tangent multiply-adds per evaluation, before folding constants
+    /// (the cost estimate of `choose_strategy`).
     n_operations: usize,
     /// Instructions' partial counts summed (cost of one dense direction).
     n_partials: usize,
-    /// Dense Jacobian (row-major) from the output tangents: for every dense entry, the
-    /// tangent position it copies (structural zeros copy the always-zero position after the
-    /// tangents), so the scatter is one sequential loop with no branch.
-    dense_gather: Vec<u32>,
+    /// The dense Jacobian's structural nonzeros: (index in the partials buffer, row-major
+    /// dense index); every other dense entry is zero.
+    dense_entries: Vec<(u32, u32)>,
+    /// Where each compact tangent position lives in the partials buffer, and while building,
+    /// the positions that are a coefficient.
+    location: Vec<u32>,
+    alias: Vec<Option<u32>>,
+    /// The run-time program, and the program of its value steps alone (for values without
+    /// derivatives).
+    program: Program,
+    values_program: Program,
 }
 
 impl JacobianPlan {
@@ -83,14 +107,16 @@ impl JacobianPlan {
         let deps = slot_dependencies(tape);
         let n_slots = tape.n_slots;
         let first_instr_slot = n_slots - tape.instrs.len();
-        // Uses through nonzero partials.
+        // Uses through nonzero partials (a square `x * x` uses `x` once: see `is_square`).
         let mut uses = vec![0usize; n_slots];
         let mut n_partials = 0;
         for instr in &tape.instrs {
             for (j, &a) in tape.args_of(instr).iter().enumerate() {
                 if tape.has_partial(instr, j) {
-                    uses[a as usize] += 1;
                     n_partials += 1;
+                    if !(j == 1 && is_square(tape, instr)) {
+                        uses[a as usize] += 1;
+                    }
                 }
             }
         }
@@ -117,6 +143,17 @@ impl JacobianPlan {
             ..JacobianPlan::default()
         };
         let n_inputs = tape.n_inputs;
+        // Values known at compile time: coefficients (by partials-buffer index) and tangent
+        // positions (the inputs' are 1).
+        let mut known_coef: HashMap<u32, f64> = HashMap::new();
+        let mut known_tangent: Vec<Option<f64>> = vec![None; plan.deps.len()];
+        plan.alias = vec![None; plan.deps.len()];
+        for slot in 0..n_inputs {
+            for q in plan.range_of(slot) {
+                known_tangent[q] = Some(1.0);
+                plan.tangent_seeds.push((q as u32, 1.0));
+            }
+        }
         let constant_of = |slot: u32| -> Option<f64> {
             let slot = slot as usize;
             (slot >= n_inputs && slot < first_instr_slot).then(|| tape.constants[slot - n_inputs])
@@ -137,21 +174,35 @@ impl JacobianPlan {
         };
         let mut next_coef = tape.d_len as u32;
         let mut constant_slots: HashMap<u64, u32> = HashMap::new();
+        let mut coef_ops: Vec<CoefOp> = Vec::new();
         for (k, instr) in tape.instrs.iter().enumerate() {
+            plan.steps.push(value_step(tape, k));
             let out = instr.out as usize;
             if !materialised[out] || out < tape.n_inputs {
                 continue;
             }
+            coef_ops.clear();
             // Leaves (source slot, coefficient) of the tree of eliminated slots under `out`.
             let mut leaves: Vec<(usize, u32)> = Vec::new();
             let mut stack: Vec<(usize, Coef)> = vec![(k, Coef::Const(1.0))];
             while let Some((instr_index, parent)) = stack.pop() {
                 let node = &tape.instrs[instr_index];
+                let square = is_square(tape, node);
                 for (j, &a) in tape.args_of(node).iter().enumerate() {
                     let a = a as usize;
-                    if !tape.has_partial(node, j) || deps[a].is_empty() {
+                    if !tape.has_partial(node, j) || deps[a].is_empty() || (square && j == 1) {
                         continue;
                     }
+                    // The two equal partials of a square as one, doubled: `2 (p x)` is
+                    // `p x + p x` exactly, so this is the sum the two paths would give.
+                    let parent = match parent {
+                        _ if !(square && j == 0) => parent,
+                        Coef::Const(v) => Coef::Const(2.0 * v),
+                        Coef::Buf { index, scale } => Coef::Buf {
+                            index,
+                            scale: 2.0 * scale,
+                        },
+                    };
                     let partial = node.d_offset + j as u32;
                     let coef = match (constant_partial(node, j), parent) {
                         (Some(c), Coef::Const(v)) => Coef::Const(v * c),
@@ -167,7 +218,7 @@ impl JacobianPlan {
                         (None, Coef::Buf { index, scale }) => {
                             let dst = next_coef;
                             next_coef += 1;
-                            plan.coef_ops.push(CoefOp::Mul {
+                            coef_ops.push(CoefOp::Mul {
                                 dst,
                                 a: index,
                                 b: partial,
@@ -189,7 +240,8 @@ impl JacobianPlan {
                                 *constant_slots.entry(v.to_bits()).or_insert_with(|| {
                                     let dst = next_coef;
                                     next_coef += 1;
-                                    plan.constant_coefficients.push((dst, v));
+                                    plan.coefficient_seeds.push((dst, v));
+                                    known_coef.insert(dst, v);
                                     dst
                                 })
                             }
@@ -197,7 +249,7 @@ impl JacobianPlan {
                             Coef::Buf { index, scale } => {
                                 let dst = next_coef;
                                 next_coef += 1;
-                                plan.coef_ops.push(CoefOp::Scale {
+                                coef_ops.push(CoefOp::Scale {
                                     dst,
                                     a: index,
                                     scale,
@@ -219,7 +271,7 @@ impl JacobianPlan {
                     Some((last, c)) if *last == slot => {
                         let dst = next_coef;
                         next_coef += 1;
-                        plan.coef_ops.push(CoefOp::Add {
+                        coef_ops.push(CoefOp::Add {
                             dst,
                             a: *c,
                             b: coef,
@@ -229,36 +281,122 @@ impl JacobianPlan {
                     _ => sources.push((slot, coef)),
                 }
             }
-            plan.emit_terms(out, &sources, &deps);
-        }
-        let zero_position = plan.deps.len() as u32;
-        for &slot in &tape.outputs {
-            let range = plan.range_of(slot as usize);
-            let cols = &plan.deps[range.clone()];
-            for col in 0..n_inputs {
-                plan.dense_gather
-                    .push(match cols.binary_search(&(col as u32)) {
-                        Ok(q) => (range.start + q) as u32,
-                        Err(_) => zero_position,
-                    });
+            plan.n_operations += coef_ops.len();
+            for &op in &coef_ops {
+                plan.push_coef_op(op, &mut known_coef);
             }
+            plan.push_tangent_steps(out, &sources, &deps, &known_coef, &mut known_tangent);
         }
         plan.n_coefficients = next_coef as usize - tape.d_len;
-        plan.n_operations = plan.coef_ops.len() + plan.terms.len();
+        // Tangents live in the partials buffer after the coefficients, except positions that
+        // are a coefficient (aliased while building).
+        let tangent_base = (tape.d_len + plan.n_coefficients) as u32;
+        plan.location = (0..plan.deps.len())
+            .map(|q| plan.alias[q].unwrap_or(tangent_base + q as u32))
+            .collect();
+        plan.relocate();
+        for (row, &slot) in tape.outputs.iter().enumerate() {
+            let range = plan.range_of(slot as usize);
+            for (q, &col) in range.clone().zip(&plan.deps[range]) {
+                plan.dense_entries
+                    .push((plan.location[q], (row * n_inputs) as u32 + col));
+            }
+        }
+        plan.program = Program::schedule(tape, &plan.steps, &plan.terms);
+        let value_steps: Vec<Step> = plan.steps.iter().copied().filter(Step::is_value).collect();
+        plan.values_program = Program::schedule(tape, &value_steps, &[]);
+        plan.steps = Vec::new();
+        plan.terms = Vec::new();
         plan
     }
 
-    /// The terms of every tangent position of materialised slot `out` from its `sources`
-    /// (slot, coefficient).
-    fn emit_terms(&mut self, out: usize, sources: &[(usize, u32)], deps: &[Vec<u32>]) {
-        for input in &deps[out] {
+    /// Appends the step of one coefficient operation, or folds it if its arguments are known.
+    fn push_coef_op(&mut self, op: CoefOp, known: &mut HashMap<u32, f64>) {
+        let step = match op {
+            // Only sums can have known arguments: a product or a scaling always has a
+            // partial that is not constant (constant partials were multiplied at build).
+            CoefOp::Add { dst, a, b } => match (known.get(&a), known.get(&b)) {
+                (Some(&x), Some(&y)) => {
+                    known.insert(dst, x + y);
+                    self.coefficient_seeds.push((dst, x + y));
+                    return;
+                }
+                _ => Step::CoefAdd { dst, a, b },
+            },
+            CoefOp::Mul { dst, a, b, scale } => Step::CoefMul { dst, a, b, scale },
+            CoefOp::Scale { dst, a, scale } => Step::CoefScale { dst, a, scale },
+        };
+        self.n_coef_steps += 1;
+        self.steps.push(step);
+    }
+
+    /// The steps of every tangent position of materialised slot `out` from its `sources`
+    /// (slot, coefficient); positions whose terms are all known are seeded instead.
+    fn push_tangent_steps(
+        &mut self,
+        out: usize,
+        sources: &[(usize, u32)],
+        deps: &[Vec<u32>],
+        known_coef: &HashMap<u32, f64>,
+        known_tangent: &mut [Option<f64>],
+    ) {
+        for (q, input) in deps[out].iter().enumerate() {
+            let dst = self.offsets[out] + q as u32;
+            let mut terms: Vec<(u32, u32)> = Vec::new();
             for &(slot, coef) in sources {
-                if let Ok(q) = deps[slot].binary_search(input) {
-                    self.terms
-                        .push((coef, (self.offsets[slot] as usize + q) as u32));
+                if let Ok(p) = deps[slot].binary_search(input) {
+                    let position = self.offsets[slot] + p as u32;
+                    // A known zero coefficient contributes 0 whatever the tangent: no term.
+                    if known_coef.get(&coef) != Some(&0.0) {
+                        terms.push((coef, position));
+                    }
                 }
             }
-            self.term_ends.push(self.terms.len() as u32);
+            self.n_operations += terms.len();
+            // The same sum as at run time, in the same order, if every term is known.
+            let folded = terms.iter().try_fold(0.0, |acc, &(c, t)| {
+                let c = known_coef.get(&c)?;
+                let t = known_tangent[t as usize]?;
+                Some(acc + term(*c, t))
+            });
+            if let Some(value) = folded {
+                known_tangent[dst as usize] = Some(value);
+                self.tangent_seeds.push((dst, value));
+                continue;
+            }
+            // A single term from a tangent that is 1 (an input's): the position is the
+            // coefficient itself (up to the sign of a zero), so it is read from there.
+            if let [(c, t)] = terms[..] {
+                if known_tangent[t as usize] == Some(1.0) {
+                    self.alias[dst as usize] = Some(c);
+                    continue;
+                }
+            }
+            self.n_terms += terms.len();
+            self.steps.push(match terms[..] {
+                [(c, t)] => Step::Tan1 { dst, c, t },
+                [(c1, t1), (c2, t2)] => Step::Tan2 {
+                    dst,
+                    c1,
+                    t1,
+                    c2,
+                    t2,
+                },
+                [(c1, t1), (c2, t2), (c3, t3)] => Step::Tan3 {
+                    dst,
+                    c: [c1, c2, c3],
+                    t: [t1, t2, t3],
+                },
+                _ => {
+                    let start = self.terms.len() as u32;
+                    self.terms.extend_from_slice(&terms);
+                    Step::TanN {
+                        dst,
+                        start,
+                        end: self.terms.len() as u32,
+                    }
+                }
+            });
         }
     }
 
@@ -270,18 +408,59 @@ impl JacobianPlan {
         self.offsets[slot] as usize..self.offsets[slot + 1] as usize
     }
 
-    /// Length of the compact tangent array: the tangents, then one position that stays 0.
-    pub(crate) fn n_tangents(&self) -> usize {
-        self.deps.len() + 1
+    /// Length of the compact tangent array.
+    /// Length of the partials buffer the plan needs: the local partials, the coefficients,
+    /// then the compact tangents.
+    pub(crate) fn buffer_len(&self, tape: &Tape) -> usize {
+        tape.d_len + self.n_coefficients + self.deps.len()
+    }
+
+    /// Where the tangent of materialised `slot` lives in the partials buffer, position by
+    /// position (in the order of its dependencies).
+    pub(crate) fn tangent_of(&self, slot: usize) -> &[u32] {
+        &self.location[self.range_of(slot)]
+    }
+
+    /// Tangent positions to partials-buffer indices in every step (`location`).
+    fn relocate(&mut self) {
+        let at = |q: u32| self.location[q as usize];
+        for step in &mut self.steps {
+            match step {
+                Step::Tan1 { dst, t, .. } => {
+                    *dst = at(*dst);
+                    *t = at(*t);
+                }
+                Step::Tan2 { dst, t1, t2, .. } => {
+                    *dst = at(*dst);
+                    *t1 = at(*t1);
+                    *t2 = at(*t2);
+                }
+                Step::Tan3 { dst, t, .. } => {
+                    *dst = at(*dst);
+                    for tj in t {
+                        *tj = at(*tj);
+                    }
+                }
+                Step::TanN { dst, .. } => *dst = at(*dst),
+                _ => {}
+            }
+        }
+        for (_, t) in &mut self.terms {
+            *t = self.location[*t as usize];
+        }
+        for (q, _) in &mut self.tangent_seeds {
+            *q = self.location[*q as usize];
+        }
     }
 
     /// (scalar coefficient operations, tangent terms) per evaluation.
     pub(crate) fn size(&self) -> (usize, usize) {
-        (self.coef_ops.len(), self.terms.len())
+        (self.n_coef_steps, self.n_terms)
     }
 
-    pub(crate) fn n_coefficients(&self) -> usize {
-        self.n_coefficients
+    /// (steps, dispatches) of the run-time program.
+    pub(crate) fn program_size(&self) -> (usize, usize) {
+        self.program.size()
     }
 
     /// Cost model: operations of this plan against one reverse sweep per output (each a
@@ -295,70 +474,121 @@ impl JacobianPlan {
         }
     }
 
-    /// The dense row-major Jacobian from the output tangents; returns whether every entry is
-    /// finite (checked in the same pass: `v * 0` is 0 for finite `v`, NaN otherwise).
-    pub(crate) fn gather_dense(&self, tan: &[f64], jacobian: &mut [f64]) -> bool {
-        let mut check = 0.0;
-        for (entry, &pos) in jacobian.iter_mut().zip(&self.dense_gather) {
-            let v = tan[pos as usize];
-            *entry = v;
-            check += v * 0.0;
-        }
-        check == 0.0
-    }
-
-    /// Writes the constant coefficients into the partials buffer.
-    pub(crate) fn seed_coefficients(&self, buf: &mut [f64]) {
-        for &(index, value) in &self.constant_coefficients {
+    /// Writes what is the same at every point into the partials buffer: the constant
+    /// coefficients and tangent positions (the inputs' among them).
+    pub(crate) fn seed(&self, buf: &mut [f64]) {
+        for &(index, value) in self.coefficient_seeds.iter().chain(&self.tangent_seeds) {
             buf[index as usize] = value;
         }
     }
 
-    /// Seeds the compact tangents of the inputs (each depends on itself only, with tangent 1).
-    pub(crate) fn seed(&self, n_inputs: usize, tan: &mut [f64]) {
-        for slot in 0..n_inputs {
-            for v in &mut tan[self.range_of(slot)] {
-                *v = 1.0;
-            }
+    /// The dense row-major Jacobian from the output tangents in the partials buffer; returns
+    /// whether every entry is finite (checked in the same pass, with no branch and no chain
+    /// of floating-point additions).
+    pub(crate) fn dense(&self, d: &[f64], jacobian: &mut [f64]) -> bool {
+        jacobian.fill(0.0);
+        let mut finite = true;
+        for &(at, entry) in &self.dense_entries {
+            let v = d[at as usize];
+            jacobian[entry as usize] = v;
+            finite &= v.is_finite();
         }
+        finite
     }
 
-    /// Runs the plan; `buf` holds the local partials followed by room for the coefficients,
-    /// `tan` the compact tangents (inputs seeded).
-    #[inline]
-    pub(crate) fn propagate(&self, buf: &mut [f64], tan: &mut [f64]) {
-        for op in &self.coef_ops {
-            match *op {
-                CoefOp::Mul { dst, a, b, scale } => {
-                    let (x, y) = (buf[a as usize], buf[b as usize]);
-                    // Branch-free "0 if either is 0": the pattern of zeros varies per call.
-                    let product = x * y * scale;
-                    buf[dst as usize] = if x == 0.0 || y == 0.0 { 0.0 } else { product };
-                }
-                CoefOp::Scale { dst, a, scale } => {
-                    let x = buf[a as usize];
-                    buf[dst as usize] = if x == 0.0 { 0.0 } else { x * scale };
-                }
-                CoefOp::Add { dst, a, b } => buf[dst as usize] = buf[a as usize] + buf[b as usize],
-            }
-        }
-        // Tangent positions are computed in order, each from earlier ones only. One flat loop
-        // over the terms; the running sum is stored after every term (the last store of a
-        // position is its value), so no branch depends on how many terms a position has.
-        let first = self.deps.len() - self.term_ends.len();
-        let mut acc = 0.0;
-        let mut position = 0usize;
-        let mut next_end = self.term_ends.first().copied().unwrap_or(0) as usize;
-        for (t, &(coef, pos)) in self.terms.iter().enumerate() {
-            let c = buf[coef as usize];
-            let contribution = c * tan[pos as usize];
-            acc += if c != 0.0 { contribution } else { 0.0 };
-            tan[first + position] = acc;
-            if t + 1 == next_end {
-                acc = 0.0;
-                position += 1;
-                next_end = self.term_ends.get(position).copied().unwrap_or(0) as usize;
-            }
-        }
+    /// Runs the program (see `fused.rs`): values into `values`, local partials, coefficients
+    /// and tangents into `d`.
+    pub(crate) fn run(
+        &self,
+        tape: &Tape,
+        values: &mut [f64],
+        d: &mut [f64],
+        dd: &mut [f64],
+        scratch: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.program
+            .run::<FIRST_ORDER>(tape, values, d, dd, scratch)
+    }
+
+    /// Runs the value steps only, without partials.
+    pub(crate) fn run_values(
+        &self,
+        tape: &Tape,
+        values: &mut [f64],
+        d: &mut [f64],
+        dd: &mut [f64],
+        scratch: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.values_program
+            .run::<VALUE_ONLY>(tape, values, d, dd, scratch)
+    }
+}
+
+/// Whether `instr` multiplies a slot by itself (`x * x`, `x * x + c`, `x * x - c`): its
+/// partials with respect to its first two arguments are both `x`, so the Jacobian plan takes
+/// them as one partial, doubled.
+fn is_square(tape: &Tape, instr: &super::compile::Instr) -> bool {
+    let args = tape.args_of(instr);
+    matches!(instr.op, Op::Mul | Op::MulAdd | Op::MulSub) && args[0] == args[1]
+}
+
+/// The value step of instruction `k`: its own kind for the frequent pure operations.
+fn value_step(tape: &Tape, k: usize) -> Step {
+    let instr = &tape.instrs[k];
+    let (out, d, a) = (instr.out, instr.d_offset, instr.args);
+    match instr.op {
+        Op::Mul => Step::Mul {
+            out,
+            a: a[0],
+            b: a[1],
+            d,
+        },
+        Op::MulAdd => Step::MulAdd {
+            out,
+            a: a[0],
+            b: a[1],
+            c: a[2],
+            d,
+        },
+        Op::MulSub => Step::MulSub {
+            out,
+            a: a[0],
+            b: a[1],
+            c: a[2],
+            d,
+        },
+        Op::Add => Step::Add {
+            out,
+            a: a[0],
+            b: a[1],
+            d,
+        },
+        Op::Sub => Step::Sub {
+            out,
+            a: a[0],
+            b: a[1],
+            d,
+        },
+        Op::Div => Step::Div {
+            out,
+            a: a[0],
+            b: a[1],
+            d,
+        },
+        Op::Neg => Step::Neg { out, a: a[0], d },
+        Op::Sqrt => Step::Sqrt { out, a: a[0], d },
+        Op::Exp => Step::Exp { out, a: a[0], d },
+        Op::Sin => Step::Sin { out, a: a[0], d },
+        Op::Cos => Step::Cos { out, a: a[0], d },
+        Op::Select => Step::Select {
+            out,
+            a: a[0],
+            b: a[1],
+            c: a[2],
+            d,
+        },
+        Op::Powi(2) => Step::Square { out, a: a[0], d },
+        Op::Powi(3) => Step::Cube { out, a: a[0], d },
+        _ => Step::Other { instr: k as u32 },
     }
 }

@@ -11,13 +11,15 @@
 //! Files: `op.rs` (every operation's value and derivatives, in one place), `table.rs`
 //! (interpolation tables), `builtin.rs` (the [`Builtin`] trait), `graph.rs` (the DAG
 //! builder), `compile.rs` (the flat tape), `eval.rs` (evaluation), `jacobian.rs` (the
-//! sparse-forward Jacobian fast path), `sparsity.rs` (patterns), `print.rs` (the printout).
+//! sparse-forward Jacobian fast path), `fused.rs` (the scheduled program that runs it, and the
+//! values alone), `sparsity.rs` (patterns), `print.rs` (the printout).
 //!
 //! This module knows nothing of the language: it takes plain numbers and `diag::Span`s.
 
 mod builtin;
 mod compile;
 mod eval;
+mod fused;
 mod graph;
 mod jacobian;
 mod op;

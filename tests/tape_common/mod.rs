@@ -473,7 +473,12 @@ pub fn check_derivatives(tape: &Tape, x: &[f64], w: &[f64], fd_rel: f64) -> Resu
     for i in 0..n {
         for q in 0..2 {
             let expected: f64 = (0..n).map(|j| hess[i * n + j] * dirs[j * 2 + q]).sum();
-            if !close(hv[i * 2 + q], expected, 1e-10, h_scale * 1e-9) {
+            // Rounding in the sum is bounded by the sum of magnitudes of its terms: with
+            // cancellation `expected` itself can be ~1e-16 and no relative test on it holds.
+            let magnitude: f64 = (0..n)
+                .map(|j| (hess[i * n + j] * dirs[j * 2 + q]).abs())
+                .sum();
+            if !close(hv[i * 2 + q], expected, 1e-10, magnitude + h_scale * 1e-9) {
                 return Err(format!(
                     "hessian-vector [{i}, {q}] = {} vs H v = {expected}",
                     hv[i * 2 + q]
