@@ -22,3 +22,8 @@ pub mod sqp;
 pub mod syntax;
 pub mod tape;
 pub mod transcribe;
+
+/// The finite-difference Jacobian checks the integration tests share, for the unit tests.
+#[cfg(test)]
+#[path = "../tests/common_fd/mod.rs"]
+mod common_fd;

@@ -2,8 +2,10 @@
 //! compute `expr` and the NLP holds the numbers. A bound that is not a compile-time constant
 //! (a parameter, a phase value, a state) is moved into the expression (`x <= hi` becomes
 //! `x - hi <= 0`), which is possible for one-sided constraints and equalities; a two-sided
-//! constraint with a moving bound is an error (E1008). Does not lower anything: the result
-//! is handed to `lower_phase_functions` or `lower_mission` in the constraint's own context.
+//! constraint with a moving bound is two rows, one per bound (`constraint_rows`), or an error
+//! where one function is wanted (E1008, `constraint_function`). Does not lower anything: the
+//! result is handed to `lower_phase_functions` or `lower_mission` in the constraint's own
+//! context.
 
 use super::same::same_expr;
 use crate::diag::Diagnostic;
@@ -24,6 +26,15 @@ enum Bound<'a> {
     Moving(&'a ir::Expr),
 }
 
+/// Which side of the constraint a moving bound is on.
+#[derive(Clone, Copy)]
+enum Side {
+    Lower,
+    Upper,
+    /// An equality: the same expression on both sides.
+    Both,
+}
+
 /// The constraint `c` with constant bounds. Rules, in order: constant bounds are kept
 /// (`ir::eval_const`); one moving bound with the other side open (`x >= p`), or an equality
 /// whose two sides are the same expression (`x == p`), is moved into the expression
@@ -34,6 +45,30 @@ pub fn constraint_function<'a>(
     program: &Program,
     c: &'a ir::Constraint,
 ) -> Result<ConstraintFunction<'a>, Diagnostic> {
+    let (lower, upper) = bounds(program, c);
+    single(program, c, &lower, &upper).ok_or_else(|| two_sided(c, &lower, &upper))
+}
+
+/// The constraint `c` as NLP rows with constant bounds: the one function of
+/// `constraint_function`, or, for a two-sided constraint with a moving bound (E1008 there),
+/// two rows, the lower bound's first, each bound treated as if it were the only one.
+pub fn constraint_rows<'a>(
+    program: &Program,
+    c: &'a ir::Constraint,
+) -> Vec<ConstraintFunction<'a>> {
+    let (lower, upper) = bounds(program, c);
+    if let Some(f) = single(program, c, &lower, &upper) {
+        return vec![f];
+    }
+    let row = |bound: &Bound<'a>, side: Side| match (bound, side) {
+        (Bound::Moving(b), _) => moved(program, c, b, side),
+        (Bound::Fixed(v), Side::Lower) => fixed(c, *v, f64::INFINITY),
+        (Bound::Fixed(v), _) => fixed(c, f64::NEG_INFINITY, *v),
+    };
+    vec![row(&lower, Side::Lower), row(&upper, Side::Upper)]
+}
+
+fn bounds<'a>(program: &Program, c: &'a ir::Constraint) -> (Bound<'a>, Bound<'a>) {
     let env = EvalEnv::default();
     let fold = |b: &'a Option<ir::Expr>, open: f64| match b {
         None => Bound::Fixed(open),
@@ -42,34 +77,61 @@ pub fn constraint_function<'a>(
             None => Bound::Moving(e),
         },
     };
-    let lower = fold(&c.lower, f64::NEG_INFINITY);
-    let upper = fold(&c.upper, f64::INFINITY);
-    // Which side moves: 1 the lower, 2 the upper, 3 both (an equality).
-    let (moving, side) = match (&lower, &upper) {
-        (Bound::Fixed(l), Bound::Fixed(u)) => {
-            return Ok(ConstraintFunction {
-                expr: Cow::Borrowed(&c.expr),
-                lower: *l,
-                upper: *u,
-            })
+    (
+        fold(&c.lower, f64::NEG_INFINITY),
+        fold(&c.upper, f64::INFINITY),
+    )
+}
+
+/// The one function of `c`, or `None` when it has two sides and one of them moves.
+fn single<'a>(
+    program: &Program,
+    c: &'a ir::Constraint,
+    lower: &Bound<'a>,
+    upper: &Bound<'a>,
+) -> Option<ConstraintFunction<'a>> {
+    match (lower, upper) {
+        (Bound::Fixed(l), Bound::Fixed(u)) => Some(fixed(c, *l, *u)),
+        (Bound::Moving(b), Bound::Fixed(u)) if *u == f64::INFINITY => {
+            Some(moved(program, c, b, Side::Lower))
         }
-        (Bound::Moving(b), Bound::Fixed(u)) if *u == f64::INFINITY => (*b, 1),
-        (Bound::Fixed(l), Bound::Moving(b)) if *l == f64::NEG_INFINITY => (*b, 2),
-        (Bound::Moving(l), Bound::Moving(u)) if same_expr(l, u) => (*l, 3),
-        _ => return Err(two_sided(c, &lower, &upper)),
-    };
-    if let Some(v) = eval_const(program, &c.expr, &env) {
+        (Bound::Fixed(l), Bound::Moving(b)) if *l == f64::NEG_INFINITY => {
+            Some(moved(program, c, b, Side::Upper))
+        }
+        (Bound::Moving(l), Bound::Moving(u)) if same_expr(l, u) => {
+            Some(moved(program, c, l, Side::Both))
+        }
+        _ => None,
+    }
+}
+
+fn fixed(c: &ir::Constraint, lower: f64, upper: f64) -> ConstraintFunction<'_> {
+    ConstraintFunction {
+        expr: Cow::Borrowed(&c.expr),
+        lower,
+        upper,
+    }
+}
+
+/// `c.expr` against the moving bound `moving` on `side`, the bound moved into the expression.
+fn moved<'a>(
+    program: &Program,
+    c: &'a ir::Constraint,
+    moving: &'a ir::Expr,
+    side: Side,
+) -> ConstraintFunction<'a> {
+    if let Some(v) = eval_const(program, &c.expr, &EvalEnv::default()) {
         // v >= b is b <= v; v <= b is b >= v.
         let (lower, upper) = match side {
-            1 => (f64::NEG_INFINITY, v),
-            2 => (v, f64::INFINITY),
-            _ => (v, v),
+            Side::Lower => (f64::NEG_INFINITY, v),
+            Side::Upper => (v, f64::INFINITY),
+            Side::Both => (v, v),
         };
-        return Ok(ConstraintFunction {
+        return ConstraintFunction {
             expr: Cow::Borrowed(moving),
             lower,
             upper,
-        });
+        };
     }
     let difference = ir::Expr {
         kind: ExprKind::Sum(vec![(false, c.expr.clone()), (true, moving.clone())]),
@@ -77,15 +139,15 @@ pub fn constraint_function<'a>(
         span: c.span,
     };
     let (lower, upper) = match side {
-        1 => (0.0, f64::INFINITY),
-        2 => (f64::NEG_INFINITY, 0.0),
-        _ => (0.0, 0.0),
+        Side::Lower => (0.0, f64::INFINITY),
+        Side::Upper => (f64::NEG_INFINITY, 0.0),
+        Side::Both => (0.0, 0.0),
     };
-    Ok(ConstraintFunction {
+    ConstraintFunction {
         expr: Cow::Owned(difference),
         lower,
         upper,
-    })
+    }
 }
 
 fn two_sided(c: &ir::Constraint, lower: &Bound, upper: &Bound) -> Diagnostic {
@@ -188,5 +250,46 @@ mod tests {
         let d = constraint_function(&program, &c).expect_err("cannot move");
         assert_eq!(d.code, "E1008");
         assert!(d.message.contains("constraint `c`"), "{}", d.message);
+    }
+
+    #[test]
+    fn two_bounds_one_moving_are_two_rows() {
+        let program = Program::default();
+        let c = constraint(Some(e(ExprKind::Number(1.0))), Some(param()));
+        let rows = constraint_rows(&program, &c);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].expr.kind, ExprKind::Local(Local::State(0)));
+        assert_eq!((rows[0].lower, rows[0].upper), (1.0, f64::INFINITY));
+        assert_eq!((rows[1].lower, rows[1].upper), (f64::NEG_INFINITY, 0.0));
+        let ExprKind::Sum(terms) = &rows[1].expr.kind else {
+            panic!("expected x - p, got {:?}", rows[1].expr)
+        };
+        assert_eq!(terms[1].1.kind, ExprKind::Param(0));
+        // Two different moving bounds: both moved.
+        let mut other = param();
+        other.kind = ExprKind::Param(1);
+        let c = constraint(Some(param()), Some(other));
+        let rows = constraint_rows(&program, &c);
+        let bounds: Vec<(f64, f64)> = rows.iter().map(|f| (f.lower, f.upper)).collect();
+        assert_eq!(bounds, [(0.0, f64::INFINITY), (f64::NEG_INFINITY, 0.0)]);
+    }
+
+    #[test]
+    fn one_row_where_one_function_exists() {
+        let program = Program::default();
+        for (lower, upper) in [
+            (
+                Some(e(ExprKind::Number(1.0))),
+                Some(e(ExprKind::Number(2.0))),
+            ),
+            (Some(param()), None),
+            (Some(param()), Some(param())),
+            (None, None),
+        ] {
+            let c = constraint(lower, upper);
+            let rows = constraint_rows(&program, &c);
+            let one = constraint_function(&program, &c).expect("one function");
+            assert_eq!(rows, [one]);
+        }
     }
 }

@@ -10,7 +10,9 @@
 //! * the mission tape (`lower_mission`): the expressions evaluated at phase end points or
 //!   across phases, over inputs created on first use ([`MissionInput`]).
 //!
-//! `constraint_function` turns a constraint into an expression with constant bounds.
+//! `constraint_function` turns a constraint into an expression with constant bounds;
+//! `constraint_rows` does the same for the NLP, splitting a two-sided constraint with a
+//! varying bound into one row per bound.
 //!
 //! Files: `context.rs` (the expression lowering at a place, shared by all tapes), `model.rs`,
 //! `point.rs`, `mission.rs` (the entry points), `constraint.rs`, `same.rs` (structural
@@ -24,7 +26,7 @@ mod model;
 mod point;
 mod same;
 
-pub use constraint::{constraint_function, ConstraintFunction};
+pub use constraint::{constraint_function, constraint_rows, ConstraintFunction};
 pub use mission::lower_mission;
 pub use model::lower_model_rhs;
 pub use point::lower_phase_functions;

@@ -212,14 +212,11 @@ pub fn evaluate_outputs(
         .collect();
     let tape = lower::lower_mission(program, &items, library)?;
     let plan = shooting.plan();
-    let mut plan_of_phase = vec![usize::MAX; program.phases.len()];
-    for (i, p) in plan.phases.iter().enumerate() {
-        plan_of_phase[p.phase] = i;
-    }
     let mut inputs = Vec::with_capacity(tape.inputs.len());
     for input in &tape.inputs {
         inputs.push(
-            mission_input_affine(input, &plan.phases, &plan_of_phase, &plan.param_vars)?.eval(x),
+            mission_input_affine(input, &plan.phases, &plan.plan_of_phase, &plan.param_vars)?
+                .eval(x),
         );
     }
     let mut ws = crate::tape::TapeWorkspace::new(&tape.tape);
@@ -232,7 +229,7 @@ pub fn evaluate_outputs(
                 .inputs
                 .iter()
                 .map(|i| {
-                    mission_input_affine(i, &plan.phases, &plan_of_phase, &plan.param_vars)
+                    mission_input_affine(i, &plan.phases, &plan.plan_of_phase, &plan.param_vars)
                         .map(|a| a.eval(x))
                 })
                 .collect::<Result<_, _>>()?;

@@ -114,52 +114,6 @@ pub fn unit_of(dim: ir::Dim) -> String {
     }
 }
 
-/// A constraint as rows: the expression to lower (moved to `expr - bound` when a bound is not
-/// constant) and constant bounds.
-fn constraint_forms(program: &Program, c: &ir::Constraint) -> Vec<(Expr, f64, f64)> {
-    let lower = c
-        .lower
-        .as_ref()
-        .map(|b| (b, eval_const(program, b, &EvalEnv::default())));
-    let upper = c
-        .upper
-        .as_ref()
-        .map(|b| (b, eval_const(program, b, &EvalEnv::default())));
-    let minus = |bound: &Expr| Expr {
-        kind: ExprKind::Sum(vec![(false, c.expr.clone()), (true, bound.clone())]),
-        dim: c.expr.dim,
-        span: c.expr.span,
-    };
-    let inf = f64::INFINITY;
-    match (lower, upper) {
-        (Some((_, Some(lo))), Some((_, Some(hi)))) => vec![(c.expr.clone(), lo, hi)],
-        (Some((_, Some(lo))), None) => vec![(c.expr.clone(), lo, inf)],
-        (None, Some((_, Some(hi)))) => vec![(c.expr.clone(), -inf, hi)],
-        (None, None) => vec![(c.expr.clone(), -inf, inf)],
-        (lo, hi) => {
-            let equal = matches!((&lo, &hi), (Some((a, _)), Some((b, _))) if a == b);
-            let mut out = Vec::new();
-            if equal {
-                if let Some((b, _)) = lo {
-                    out.push((minus(b), 0.0, 0.0));
-                }
-                return out;
-            }
-            match lo {
-                Some((_, Some(v))) => out.push((c.expr.clone(), v, inf)),
-                Some((b, None)) => out.push((minus(b), 0.0, inf)),
-                None => {}
-            }
-            match hi {
-                Some((_, Some(v))) => out.push((c.expr.clone(), -inf, v)),
-                Some((b, None)) => out.push((minus(b), -inf, 0.0)),
-                None => {}
-            }
-            out
-        }
-    }
-}
-
 /// Where a mission item's value goes.
 enum Target {
     Row(usize, f64),
@@ -232,7 +186,8 @@ pub fn assemble(
                 } else {
                     (format!("at tau = {}", event.tau), None)
                 };
-                for (expr, lo, hi) in constraint_forms(program, c) {
+                for f in lower::constraint_rows(program, c) {
+                    let (expr, lo, hi) = (f.expr.into_owned(), f.lower, f.upper);
                     let name = c
                         .name
                         .clone()
@@ -258,7 +213,8 @@ pub fn assemble(
         if skipped(c) {
             continue;
         }
-        for (k, (expr, lo, hi)) in constraint_forms(program, c).into_iter().enumerate() {
+        for (k, f) in lower::constraint_rows(program, c).into_iter().enumerate() {
+            let (expr, lo, hi) = (f.expr.into_owned(), f.lower, f.upper);
             let name = c
                 .name
                 .clone()
@@ -560,7 +516,8 @@ pub fn assemble(
             if skipped(c) {
                 continue;
             }
-            for (expr, lo, hi) in constraint_forms(program, c) {
+            for f in lower::constraint_rows(program, c) {
+                let (expr, lo, hi) = (f.expr.into_owned(), f.lower, f.upper);
                 let name = c
                     .name
                     .clone()
@@ -574,7 +531,8 @@ pub fn assemble(
             if skipped(c) {
                 continue;
             }
-            for (expr, lo, hi) in constraint_forms(program, c) {
+            for f in lower::constraint_rows(program, c) {
+                let (expr, lo, hi) = (f.expr.into_owned(), f.lower, f.upper);
                 let name = c
                     .name
                     .clone()
@@ -1108,6 +1066,7 @@ pub fn assemble(
         vars,
         rows,
         phases,
+        plan_of_phase,
         groups,
         mission: MissionGroup {
             tape: mission_tape.tape,

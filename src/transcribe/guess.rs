@@ -125,14 +125,6 @@ impl OdeRhs for ClosedLoop<'_> {
 /// non-constant `initial` values.
 pub fn apply_start(plan: &Plan, pi: usize, x: &mut [f64]) -> Result<(), GuessError> {
     let p = &plan.phases[pi];
-    let plan_of_phase = {
-        let n = plan.phases.iter().map(|p| p.phase + 1).max().unwrap_or(0);
-        let mut v = vec![usize::MAX; n];
-        for (i, p) in plan.phases.iter().enumerate() {
-            v[p.phase] = i;
-        }
-        v
-    };
     let s0 = p.node_var[0];
     for &(si, pred_var) in &p.start_continuous {
         x[s0 + si] = x[pred_var];
@@ -142,7 +134,7 @@ pub fn apply_start(plan: &Plan, pi: usize, x: &mut [f64]) -> Result<(), GuessErr
             .inputs
             .iter()
             .map(|input| {
-                mission_input_affine(input, &plan.phases, &plan_of_phase, &plan.param_vars)
+                mission_input_affine(input, &plan.phases, &plan.plan_of_phase, &plan.param_vars)
                     .map(|a| a.eval(x))
             })
             .collect::<Result<_, _>>()

@@ -141,6 +141,7 @@ impl OdeRhs for ModelRhs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::common_fd::{check_rhs_jacobian, Tolerance};
     use crate::diag::{FileId, Span};
     use crate::tape::{compile, Graph};
 
@@ -205,7 +206,6 @@ mod tests {
     fn jacobian_split_matches_central_finite_differences() {
         let mut rhs = model_rhs();
         let (t, x, p) = (0.3, [1.5, 4.0], [0.7, 2.0, 3.0]);
-        let (n, np) = (2, 3);
         let mut xdot = [0.0; 2];
         let mut jx = [f64::NAN; 4];
         let mut jp = [f64::NAN; 6];
@@ -214,32 +214,17 @@ mod tests {
         let mut xdot_values = [0.0; 2];
         rhs.rhs(t, &x, &p, &mut xdot_values).expect("evaluates");
         assert_eq!(xdot, xdot_values, "rhs_jacobian must write the same xdot");
-        let (mut plus, mut minus) = ([0.0; 2], [0.0; 2]);
-        let step = 1e-6;
-        for column in 0..n + np {
-            let (mut xp, mut xm, mut pp, mut pm) = (x, x, p, p);
-            if column < n {
-                xp[column] += step;
-                xm[column] -= step;
-            } else {
-                pp[column - n] += step;
-                pm[column - n] -= step;
-            }
-            rhs.rhs(t, &xp, &pp, &mut plus).expect("evaluates");
-            rhs.rhs(t, &xm, &pm, &mut minus).expect("evaluates");
-            for row in 0..n {
-                let fd = (plus[row] - minus[row]) / (2.0 * step);
-                let exact = if column < n {
-                    jx[row + column * n]
-                } else {
-                    jp[row + (column - n) * n]
-                };
-                // Central differences of these smooth functions: truncation ~1e-12, rounding ~1e-10.
-                assert!(
-                    (fd - exact).abs() <= 1e-8 * (1.0 + exact.abs()),
-                    "({row}, {column}): exact {exact}, finite difference {fd}"
-                );
-            }
+        // Smooth functions: at the best step, central differences agree to ~1e-10.
+        let tolerance = Tolerance {
+            fail: 1e-8,
+            enough: 1e-10,
+            roundoff: 1e-15,
+        };
+        let checked = check_rhs_jacobian(&x, &p, &jx, &jp, tolerance, |x, p, xdot| {
+            rhs.rhs(t, x, p, xdot).expect("evaluates");
+        });
+        if let Err(e) = checked {
+            panic!("{e}");
         }
         // Spot checks of the layout against hand derivatives: df1/dx0 = -a x1, df0/du = x1.
         assert!((jx[1] - (-2.0 * 4.0)).abs() <= 1e-14);

@@ -133,6 +133,9 @@ pub struct Plan {
     pub vars: Variables,
     pub rows: Rows,
     pub phases: Vec<PhasePlan>,
+    /// Index into `phases` of each `Program::phases` entry (the inverse of `PhasePlan::phase`;
+    /// `usize::MAX` for a phase without a plan).
+    pub plan_of_phase: Vec<usize>,
     pub groups: Vec<Group>,
     pub mission: MissionGroup,
     pub param_vars: Vec<usize>,

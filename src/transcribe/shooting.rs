@@ -11,7 +11,7 @@
 //! finite differences then differentiate the same discrete map the sensitivities do).
 
 use super::phase_rhs::PhaseRhs;
-use super::plan::{Group, Plan};
+use super::plan::{Group, Plan, Sub};
 use crate::integrate::{
     Dopri5Settings, IntegrateError, Integrator, IntervalOutput, IntervalRequest, Method,
     Rk4Settings, SensitivityMode, StepSequence,
@@ -83,6 +83,47 @@ struct PhaseWork {
     point_inputs: Vec<f64>,
     point_values: Vec<f64>,
     point_jacobian: Vec<f64>,
+    group: GroupBuffers,
+}
+
+/// What one evaluation of a group of the phase needs, sized at construction for the phase's
+/// largest group (slices of them are used), so that evaluating a group allocates nothing.
+struct GroupBuffers {
+    /// The group's parameters `p = [q..., t0, T, params...]` at x.
+    params: Vec<f64>,
+    /// The state (and quadratures) along the interval.
+    state: Vec<f64>,
+    /// d state / d L (local columns), n x n_l column-major, and the scratch it is chained into.
+    acc: Vec<f64>,
+    chained: Vec<f64>,
+    /// Per point evaluation: whether an integrator output reached it, its state (n each) and
+    /// d state / d L (n x n_l each).
+    point_reached: Vec<bool>,
+    point_state: Vec<f64>,
+    point_d: Vec<f64>,
+    /// One point row's derivative in local columns.
+    local: Vec<f64>,
+}
+
+impl GroupBuffers {
+    fn new(plan: &Plan, plan_index: usize) -> GroupBuffers {
+        let p = &plan.phases[plan_index];
+        let n = p.n_states + p.n_quadratures;
+        let groups = plan.groups.iter().filter(|g| g.plan == plan_index);
+        let np = groups.clone().map(|g| g.params.len()).max().unwrap_or(0);
+        let points = groups.map(|g| g.points.len()).max().unwrap_or(0);
+        let n_l = p.n_states + np;
+        GroupBuffers {
+            params: vec![0.0; np],
+            state: vec![0.0; n],
+            acc: vec![0.0; n * n_l],
+            chained: vec![0.0; n * n_l],
+            point_reached: vec![false; points],
+            point_state: vec![0.0; points * n],
+            point_d: vec![0.0; points * n * n_l],
+            local: vec![0.0; n_l],
+        }
+    }
 }
 
 pub struct Shooting {
@@ -92,6 +133,8 @@ pub struct Shooting {
     mission_inputs: Vec<f64>,
     mission_values: Vec<f64>,
     mission_jacobian: Vec<f64>,
+    /// The row values `eval_derivatives` computes along the way (and does not return).
+    derivative_rows: Vec<f64>,
     pattern: CscPattern,
     positions: Vec<usize>,
     x0: Vec<f64>,
@@ -131,7 +174,7 @@ fn method_for(choice: &IntegratorChoice, min_width: f64) -> Method {
 impl Shooting {
     pub fn new(plan: Plan, integrator: &IntegratorChoice) -> Result<Shooting, String> {
         let mut work = Vec::new();
-        for p in &plan.phases {
+        for (plan_index, p) in plan.phases.iter().enumerate() {
             let n_params = p.layout.n_params;
             let rhs = PhaseRhs::new(
                 p.rhs_tape.clone(),
@@ -168,6 +211,7 @@ impl Shooting {
                 point_inputs: vec![0.0; n_in],
                 point_values: vec![0.0; n_out],
                 point_jacobian: vec![0.0; n_out * n_in],
+                group: GroupBuffers::new(&plan, plan_index),
             });
         }
         let m = &plan.mission.tape;
@@ -185,6 +229,7 @@ impl Shooting {
             mission_inputs: vec![0.0; mi],
             mission_values: vec![0.0; mo],
             mission_jacobian: vec![0.0; mi * mo],
+            derivative_rows: vec![0.0; plan.rows.len()],
             pattern: CscPattern::default(),
             positions: Vec::new(),
             x0,
@@ -238,23 +283,18 @@ impl Shooting {
         per_interval: usize,
     ) -> Result<Vec<TrajectoryPoint>, EvalError> {
         let mut out = Vec::new();
-        let group_ids: Vec<usize> = (0..self.plan.groups.len())
-            .filter(|&g| self.plan.groups[g].plan == plan_index)
-            .collect();
-        for gi in group_ids {
-            let group = self.plan.groups[gi].clone();
-            let p = &self.plan.phases[plan_index];
-            let n = p.n_states + p.n_quadratures;
-            let nx = p.n_states;
+        let p = &self.plan.phases[plan_index];
+        let nx = p.n_states;
+        let controls = |sub: &Sub, tau: f64, params: &[f64]| -> Vec<f64> {
+            sub.laws
+                .iter()
+                .map(|l| l.eval(tau, &params[..p.n_q]).0)
+                .collect()
+        };
+        for group in self.plan.groups.iter().filter(|g| g.plan == plan_index) {
             let params: Vec<f64> = group.params.iter().map(|a| a.eval(x)).collect();
-            let mut state = vec![0.0; n];
+            let mut state = vec![0.0; nx + p.n_quadratures];
             state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
-            let controls = |sub: &super::plan::Sub, tau: f64, params: &[f64]| -> Vec<f64> {
-                sub.laws
-                    .iter()
-                    .map(|l| l.eval(tau, &params[..p.n_q]).0)
-                    .collect()
-            };
             if group.terminal {
                 out.push((
                     1.0,
@@ -263,38 +303,29 @@ impl Shooting {
                 ));
                 continue;
             }
-            for sub in &group.subs {
-                let times: Vec<f64> = (1..=per_interval.max(1))
-                    .map(|k| {
-                        sub.tau_a + (sub.tau_b - sub.tau_a) * k as f64 / per_interval.max(1) as f64
-                    })
-                    .collect();
+            let w = &mut self.work[plan_index];
+            let visit = |sub: &Sub, start: &[f64], times: &[f64], output: &IntervalOutput| {
                 out.push((
                     sub.tau_a,
-                    state[..nx].to_vec(),
+                    start[..nx].to_vec(),
                     controls(sub, sub.tau_a, &params),
                 ));
-                let w = &mut self.work[plan_index];
-                w.rhs.set_controls(&sub.laws);
-                let request = IntervalRequest {
-                    t_start: sub.tau_a,
-                    t_end: sub.tau_b,
-                    x_start: &state,
-                    params: &params,
-                    forced_step_ends: &[],
-                    output_times: &times[..times.len() - 1],
-                    sensitivities: SensitivityMode::StatesOnly,
-                };
-                w.integrator
-                    .integrate(&mut w.rhs, &request, &mut w.output)
-                    .map_err(|e| integrate_error(&self.plan, &group, x, e))?;
-                for (k, &tau) in times[..times.len() - 1].iter().enumerate() {
-                    if let Some(s) = w.output.output_state(k) {
+                for (k, &tau) in times.iter().enumerate() {
+                    if let Some(s) = output.output_state(k) {
                         out.push((tau, s[..nx].to_vec(), controls(sub, tau, &params)));
                     }
                 }
-                state.copy_from_slice(w.output.x_end());
-            }
+            };
+            integrate_states(
+                w,
+                &self.plan,
+                group,
+                x,
+                &params,
+                &mut state,
+                per_interval,
+                visit,
+            )?;
         }
         Ok(out)
     }
@@ -454,32 +485,32 @@ impl Shooting {
         let group = &self.plan.groups[gi];
         let p = &self.plan.phases[group.plan];
         let w = &mut self.work[group.plan];
+        let b = &mut w.group;
         let nx = p.n_states;
         let n = nx + p.n_quadratures;
         let np = group.params.len();
         let n_l = nx + np;
-        let params: Vec<f64> = group.params.iter().map(|a| a.eval(x)).collect();
-        let mut state = vec![0.0; n];
+        let params = &mut b.params[..np];
+        for (v, a) in params.iter_mut().zip(&group.params) {
+            *v = a.eval(x);
+        }
+        let params = &*params;
+        let state = &mut b.state[..n];
+        state.fill(0.0);
         state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
         // acc = d state / d L, n x n_l column-major.
-        let mut acc = vec![0.0; n * n_l];
+        let acc = &mut b.acc[..n * n_l];
+        acc.fill(0.0);
         for i in 0..nx {
             acc[i + i * n] = 1.0;
         }
         // Point evaluations need the state (and its derivative) where they sit.
-        let mut point_states: Vec<Option<(Vec<f64>, Vec<f64>)>> = vec![None; group.points.len()];
+        let reached = &mut b.point_reached[..group.points.len()];
+        reached.fill(false);
         if !group.terminal {
             for (s, sub) in group.subs.iter().enumerate() {
                 w.rhs.set_controls(&sub.laws);
-                let request = IntervalRequest {
-                    t_start: sub.tau_a,
-                    t_end: sub.tau_b,
-                    x_start: &state,
-                    params: &params,
-                    forced_step_ends: &[],
-                    output_times: &sub.outputs,
-                    sensitivities: mode,
-                };
+                let request = sub_request(sub, state, params, &sub.outputs, mode);
                 let result = match &self.frozen {
                     Some(frozen) => w.integrator.integrate_frozen(
                         &mut w.rhs,
@@ -494,48 +525,29 @@ impl Shooting {
                 if self.recording {
                     self.recorded[gi][s] = w.output.steps.clone();
                 }
-                let chain = |sx: &[f64], sp: &[f64], acc: &[f64]| -> Vec<f64> {
-                    let mut out = vec![0.0; n * n_l];
-                    for col in 0..n_l {
-                        for k in 0..n {
-                            let a = acc[k + col * n];
-                            if a != 0.0 {
-                                for i in 0..n {
-                                    out[i + col * n] += sx[i + k * n] * a;
-                                }
-                            }
-                        }
-                    }
-                    for c in 0..np {
-                        for i in 0..n {
-                            out[i + (nx + c) * n] += sp[i + c * n];
-                        }
-                    }
-                    out
-                };
                 for k in 0..sub.outputs.len() {
                     let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k)))
                     else {
                         continue;
                     };
-                    let xs = w
-                        .output
-                        .output_state(k)
-                        .map(<[f64]>::to_vec)
-                        .unwrap_or_default();
-                    let d = if derivatives {
-                        match (w.output.output_s_x(k), w.output.output_s_p(k)) {
-                            (Some(sx), Some(sp)) => chain(sx, sp, &acc),
-                            _ => vec![0.0; n * n_l],
-                        }
-                    } else {
-                        Vec::new()
+                    let Some(xs) = w.output.output_state(k) else {
+                        continue;
                     };
-                    point_states[pi] = Some((xs, d));
+                    reached[pi] = true;
+                    b.point_state[pi * n..(pi + 1) * n].copy_from_slice(xs);
+                    if derivatives {
+                        let d = &mut b.point_d[pi * n * n_l..(pi + 1) * n * n_l];
+                        match (w.output.output_s_x(k), w.output.output_s_p(k)) {
+                            (Some(sx), Some(sp)) => chain(d, sx, sp, acc, n, nx),
+                            _ => d.fill(0.0),
+                        }
+                    }
                 }
                 if derivatives {
                     if let (Some(sx), Some(sp)) = (w.output.s_x_end(), w.output.s_p_end()) {
-                        acc = chain(sx, sp, &acc);
+                        let chained = &mut b.chained[..n * n_l];
+                        chain(chained, sx, sp, acc, n, nx);
+                        acc.copy_from_slice(chained);
                     }
                 }
                 state.copy_from_slice(w.output.x_end());
@@ -558,13 +570,16 @@ impl Shooting {
         if let (Some(tape), Some(ws)) = (&p.point_tape, w.point_ws.as_mut()) {
             let nu = p.n_controls;
             let n_z = tape.n_inputs();
-            let n_out = tape.n_outputs();
-            let start: Vec<f64> = x[group.x_var..group.x_var + nx].to_vec();
+            let start = &x[group.x_var..group.x_var + nx];
+            let local = &mut b.local[..n_l];
             for (pi, pt) in group.points.iter().enumerate() {
-                let (xs, dxs): (&[f64], Option<&[f64]>) = match (&pt.source, &point_states[pi]) {
-                    (None, _) => (&start, None),
-                    (Some(_), Some((xs, d))) => (xs, Some(d)),
-                    (Some(_), None) => continue,
+                let (xs, dxs): (&[f64], Option<&[f64]>) = match (&pt.source, reached[pi]) {
+                    (None, _) => (start, None),
+                    (Some(_), true) => (
+                        &b.point_state[pi * n..(pi + 1) * n],
+                        Some(&b.point_d[pi * n * n_l..(pi + 1) * n * n_l]),
+                    ),
+                    (Some(_), false) => continue,
                 };
                 let laws = &group.subs[pt.sub].laws;
                 let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
@@ -592,7 +607,7 @@ impl Shooting {
                         continue;
                     }
                     let jrow = &w.point_jacobian[out * n_z..(out + 1) * n_z];
-                    let mut local = vec![0.0; n_l];
+                    local.fill(0.0);
                     // t = t0 + tau T
                     local[nx + p.n_q] += jrow[0];
                     local[nx + p.n_q + 1] += jrow[0] * pt.tau;
@@ -622,7 +637,6 @@ impl Shooting {
                     emit_row(group, nx, row, |l| local[l], sink);
                 }
             }
-            let _ = n_out;
         }
         Ok(())
     }
@@ -649,22 +663,8 @@ impl Shooting {
                 let mut state = vec![0.0; nx + p.n_quadratures];
                 state[..nx].copy_from_slice(&xv[group.x_var..group.x_var + nx]);
                 let w = &mut self.work[pi];
-                for sub in &group.subs {
-                    w.rhs.set_controls(&sub.laws);
-                    let request = IntervalRequest {
-                        t_start: sub.tau_a,
-                        t_end: sub.tau_b,
-                        x_start: &state,
-                        params: &params,
-                        forced_step_ends: &[],
-                        output_times: &[],
-                        sensitivities: SensitivityMode::StatesOnly,
-                    };
-                    w.integrator
-                        .integrate(&mut w.rhs, &request, &mut w.output)
-                        .map_err(|e| integrate_error(&self.plan, group, &xv, e))?;
-                    state.copy_from_slice(w.output.x_end());
-                }
+                let ignore = |_: &Sub, _: &[f64], _: &[f64], _: &IntervalOutput| {};
+                integrate_states(w, &self.plan, group, &xv, &params, &mut state, 1, ignore)?;
                 let next = group.next_x_var;
                 xv[next..next + nx].copy_from_slice(&state[..nx]);
             }
@@ -684,6 +684,82 @@ impl Shooting {
 fn rhs_params(rhs: &PhaseRhs) -> usize {
     use crate::integrate::OdeRhs;
     rhs.n_params()
+}
+
+/// Integrates `group`'s sub-intervals in turn from `state` (states only, the current
+/// settings), leaving its end state there. Each sub-interval is sampled at `per_interval`
+/// equally spaced times after its start (the last one its end); `visit(sub, start state,
+/// sample times before the end, output)` sees every sub-interval once it is integrated.
+#[allow(clippy::too_many_arguments)]
+fn integrate_states(
+    w: &mut PhaseWork,
+    plan: &Plan,
+    group: &Group,
+    x: &[f64],
+    params: &[f64],
+    state: &mut [f64],
+    per_interval: usize,
+    mut visit: impl FnMut(&Sub, &[f64], &[f64], &IntervalOutput),
+) -> Result<(), EvalError> {
+    let per = per_interval.max(1);
+    for sub in &group.subs {
+        let times: Vec<f64> = (1..per)
+            .map(|k| sub.tau_a + (sub.tau_b - sub.tau_a) * k as f64 / per as f64)
+            .collect();
+        w.rhs.set_controls(&sub.laws);
+        let request = sub_request(sub, state, params, &times, SensitivityMode::StatesOnly);
+        w.integrator
+            .integrate(&mut w.rhs, &request, &mut w.output)
+            .map_err(|e| integrate_error(plan, group, x, e))?;
+        visit(sub, state, &times, &w.output);
+        state.copy_from_slice(w.output.x_end());
+    }
+    Ok(())
+}
+
+/// The integration of sub-interval `sub` from `x_start` (no forced step ends: control
+/// breakpoints, and table knots of fixed-time phases, are already sub-interval ends).
+fn sub_request<'a>(
+    sub: &Sub,
+    x_start: &'a [f64],
+    params: &'a [f64],
+    output_times: &'a [f64],
+    sensitivities: SensitivityMode,
+) -> IntervalRequest<'a> {
+    IntervalRequest {
+        t_start: sub.tau_a,
+        t_end: sub.tau_b,
+        x_start,
+        params,
+        forced_step_ends: &[],
+        output_times,
+        sensitivities,
+    }
+}
+
+/// `out = sx · acc + [0 | sp]`: d state / d L at the end of a sub-interval from its start's
+/// `acc` (n x n_l, column-major) and the sub-interval's sensitivities to its start state
+/// (`sx`, n x n) and to the group's parameters (`sp`, n x np), the parameters being local
+/// columns nx.. .
+fn chain(out: &mut [f64], sx: &[f64], sp: &[f64], acc: &[f64], n: usize, nx: usize) {
+    let n_l = out.len() / n;
+    let np = n_l - nx;
+    out.fill(0.0);
+    for col in 0..n_l {
+        for k in 0..n {
+            let a = acc[k + col * n];
+            if a != 0.0 {
+                for i in 0..n {
+                    out[i + col * n] += sx[i + k * n] * a;
+                }
+            }
+        }
+    }
+    for c in 0..np {
+        for i in 0..n {
+            out[i + (nx + c) * n] += sp[i + c * n];
+        }
+    }
 }
 
 /// The variables local column `l` of a group stands for, with weights.
@@ -762,7 +838,7 @@ impl Nlp for Shooting {
         jac_values: &mut [f64],
     ) -> Result<(), EvalError> {
         jac_values.fill(0.0);
-        let mut g = vec![0.0; self.plan.rows.len()];
+        let mut g = std::mem::take(&mut self.derivative_rows);
         let positions = std::mem::take(&mut self.positions);
         let result = {
             let mut sink = Sink::Values {
@@ -773,6 +849,7 @@ impl Nlp for Shooting {
             self.evaluate(x, &mut g, Some(grad_f), &mut sink, true)
         };
         self.positions = positions;
+        self.derivative_rows = g;
         result.map(|_| ())
     }
 

@@ -1,10 +1,14 @@
 //! Shared pieces of the integrator tests: hand-written right-hand sides with analytic
-//! Jacobians, a finite-difference Jacobian check, and central finite differences of a frozen
+//! Jacobians, a finite-difference Jacobian check (`common_fd`), and central finite differences of a frozen
 //! step sequence. Each test binary uses a subset.
 // Each binary uses a subset; index expressions spell out (row + column * n) even for row 0.
 #![allow(dead_code, clippy::identity_op, clippy::erasing_op)]
 
+#[path = "../common_fd/mod.rs"]
+mod common_fd;
 pub mod launcher;
+
+use common_fd::{check_rhs_jacobian, Tolerance};
 
 use ocp::integrate::{
     Integrator, IntervalOutput, IntervalRequest, OdeRhs, RhsError, SensitivityMode, StepSequence,
@@ -272,7 +276,7 @@ impl OdeRhs for FreeDurationPhase {
     }
 }
 
-/// Checks `rhs_jacobian` against central differences of `rhs` at one point.
+/// Checks `rhs_jacobian` against central differences of `rhs` at one point (`common_fd`).
 pub fn check_jacobian(rhs: &mut dyn OdeRhs, t: f64, x: &[f64], p: &[f64]) {
     let n = rhs.n_states();
     let np = rhs.n_params();
@@ -281,34 +285,16 @@ pub fn check_jacobian(rhs: &mut dyn OdeRhs, t: f64, x: &[f64], p: &[f64]) {
     let mut jp = vec![f64::NAN; n * np];
     rhs.rhs_jacobian(t, x, p, &mut xdot, &mut jx, &mut jp)
         .expect("jacobian evaluates");
-    let mut plus = vec![0.0; n];
-    let mut minus = vec![0.0; n];
-    for column in 0..n + np {
-        let (mut xp, mut xm, mut pp, mut pm) = (x.to_vec(), x.to_vec(), p.to_vec(), p.to_vec());
-        let delta;
-        if column < n {
-            delta = 1e-6 * x[column].abs().max(1.0);
-            xp[column] += delta;
-            xm[column] -= delta;
-        } else {
-            delta = 1e-6 * p[column - n].abs().max(1.0);
-            pp[column - n] += delta;
-            pm[column - n] -= delta;
-        }
-        rhs.rhs(t, &xp, &pp, &mut plus).expect("rhs evaluates");
-        rhs.rhs(t, &xm, &pm, &mut minus).expect("rhs evaluates");
-        for row in 0..n {
-            let fd = (plus[row] - minus[row]) / (2.0 * delta);
-            let exact = if column < n {
-                jx[row + column * n]
-            } else {
-                jp[row + (column - n) * n]
-            };
-            assert!(
-                (fd - exact).abs() <= 1e-6 * (1.0 + exact.abs()),
-                "jacobian ({row}, {column}): analytic {exact}, finite difference {fd}"
-            );
-        }
+    let tolerance = Tolerance {
+        fail: 1e-6,
+        enough: 1e-8,
+        roundoff: 1e-15,
+    };
+    let checked = check_rhs_jacobian(x, p, &jx, &jp, tolerance, |x, p, xdot| {
+        rhs.rhs(t, x, p, xdot).expect("rhs evaluates");
+    });
+    if let Err(e) = checked {
+        panic!("jacobian {e}");
     }
 }
 

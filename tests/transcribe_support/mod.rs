@@ -1,10 +1,14 @@
 //! Shared by the transcription tests (`transcribe_nlp.rs`, `transcribe_branch.rs`): loading
 //! and transcribing a mission of `models/`, the check of the NLP Jacobian and objective
-//! gradient against central finite differences with frozen step sequences, the Hessian block
+//! gradient against central finite differences (`common_fd`) with frozen step sequences, the Hessian block
 //! structure and the labels of every variable and row.
 // Each test binary uses a subset.
 #![allow(dead_code)]
 
+#[path = "../common_fd/mod.rs"]
+mod common_fd;
+
+use common_fd::{check_columns, Tolerance};
 use ocp::builtins::BuiltinLibrary;
 use ocp::check::{check_file, CheckOptions};
 use ocp::diag::SourceMap;
@@ -47,8 +51,9 @@ pub fn shooting(path: &str, separable: bool) -> Shooting {
 }
 
 /// Largest relative disagreement between the analytic Jacobian (and gradient) and central
-/// differences, with frozen steps, at the guess. Panics naming the row and variable of the
-/// first derivative that agrees at no step.
+/// differences (`common_fd`, steps relative to each variable's nominal value), with frozen
+/// steps, at the guess. Panics naming the row and variable of the first derivative that
+/// agrees at no step.
 pub fn derivative_error(nlp: &mut Shooting) -> f64 {
     let x0 = nlp.initial_point();
     nlp.freeze_steps(&x0).expect("the guess evaluates");
@@ -58,82 +63,60 @@ pub fn derivative_error(nlp: &mut Shooting) -> f64 {
     let mut jac = vec![0.0; pattern.nnz()];
     nlp.eval_derivatives(&x0, &mut grad, &mut jac)
         .expect("derivatives at the guess");
-    let nominal = nlp.var_nominal();
-    let mut worst: f64 = 0.0;
-    let mut gp = vec![0.0; m];
-    let mut gm = vec![0.0; m];
     let mut g0 = vec![0.0; m];
     nlp.eval_functions(&x0, &mut g0)
         .expect("the guess evaluates");
-    // A continuity row is a difference of two states of the size of its nominal value.
-    let row_size: Vec<f64> = nlp
+    // Rows 0..m are the constraints, row m the objective. A continuity row is a difference of
+    // two states of the size of its nominal value.
+    let mut size: Vec<f64> = nlp
         .con_nominal()
         .iter()
         .zip(&g0)
         .map(|(n, g)| n.unwrap_or(0.0).max(g.abs()))
         .collect();
-    // Central differences truncate like h^2 f''' and round off like eps |g| / h; a correct
-    // derivative agrees at some step of a decade-spaced range, a wrong one at none.
-    let steps = [1e-4, 1e-5, 1e-3, 1e-6];
-    for v in 0..n {
-        let mut dense = vec![0.0; m];
+    size.push(0.0);
+    let scale: Vec<f64> = nlp
+        .var_nominal()
+        .iter()
+        .zip(&x0)
+        .map(|(n, x)| n.max(x.abs()))
+        .collect();
+    let tolerance = Tolerance {
+        fail: 1e-5,
+        enough: 1e-6,
+        roundoff: 1e-12,
+    };
+    let exact = |v: usize, column: &mut [f64]| {
+        column.fill(0.0);
         for k in pattern.col_ptr[v]..pattern.col_ptr[v + 1] {
-            dense[pattern.row_idx[k]] = jac[k];
+            column[pattern.row_idx[k]] = jac[k];
         }
-        let mut best_row = vec![f64::INFINITY; m + 1];
-        let mut fd_seen = vec![0.0; m + 1];
-        for &rel in &steps {
-            let h = rel * nominal[v].max(x0[v].abs());
-            let mut x = x0.clone();
-            x[v] = x0[v] + h;
-            let fp = nlp
-                .eval_functions(&x, &mut gp)
-                .expect("perturbed point evaluates");
-            x[v] = x0[v] - h;
-            let fm = nlp
-                .eval_functions(&x, &mut gm)
-                .expect("perturbed point evaluates");
-            for r in 0..=m {
-                let (fd, exact, size) = if r == m {
-                    ((fp - fm) / (2.0 * h), grad[v], 0.0)
-                } else {
-                    ((gp[r] - gm[r]) / (2.0 * h), dense[r], row_size[r])
-                };
-                // Round-off accumulated over an integration (~1e-12 relative) in a difference
-                // of two values of size |g| is about 1e-12 |g| / h.
-                let roundoff = 1e-12 * size / h;
-                let err = (fd - exact).abs() / (1.0 + fd.abs().max(exact.abs()) + roundoff);
-                if err < best_row[r] {
-                    best_row[r] = err;
-                    fd_seen[r] = fd;
-                }
-            }
-            if best_row.iter().all(|&e| e <= 1e-6) {
-                break;
-            }
-        }
-        for r in 0..=m {
-            if best_row[r] > 1e-5 {
-                let labels = nlp.con_labels();
-                let vl = nlp.var_labels();
-                let what = if r == m {
-                    "objective".to_string()
-                } else {
-                    format!(
-                        "row {r} ({} / {} node {:?})",
-                        labels[r].phase, labels[r].name, labels[r].node
-                    )
-                };
-                let exact = if r == m { grad[v] } else { dense[r] };
-                panic!(
-                    "d {what} / d var {v} ({} {} node {:?}): analytic {exact}, finite differences {}",
-                    vl[v].phase, vl[v].name, vl[v].node, fd_seen[r]
-                );
-            }
-            worst = worst.max(best_row[r]);
+        column[m] = grad[v];
+    };
+    let result = check_columns(&x0, &scale, &size, tolerance, exact, |x, values| {
+        values[m] = nlp
+            .eval_functions(x, &mut values[..m])
+            .expect("perturbed point evaluates");
+    });
+    match result {
+        Ok(worst) => worst,
+        Err(e) => {
+            let (labels, vl) = (nlp.con_labels(), nlp.var_labels());
+            let (r, v) = (e.row, e.column);
+            let what = if r == m {
+                "objective".to_string()
+            } else {
+                format!(
+                    "row {r} ({} / {} node {:?})",
+                    labels[r].phase, labels[r].name, labels[r].node
+                )
+            };
+            panic!(
+                "d {what} / d var {v} ({} {} node {:?}): analytic {}, finite differences {}",
+                vl[v].phase, vl[v].name, vl[v].node, e.exact, e.fd
+            );
         }
     }
-    worst
 }
 
 pub fn block_of(blocks: &[Range<usize>], v: usize) -> usize {
