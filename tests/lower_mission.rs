@@ -74,11 +74,12 @@ fn every_mission_lowers_into_one_mission_tape() {
             }
         }
     }
-    // What case 1 holds: the objective, 1 mission constraint, 11 outputs, 4 + 4 + 2 + 1 event
-    // constraints, 4 jumps and the lift-off mass (the only non-constant initial value).
+    // What case 1 holds: the objective, 2 mission constraints (propellant left, the parking
+    // radius), 12 outputs, 4 + 4 + 2 + 1 event constraints, 4 jumps and the lift-off mass (the
+    // only non-constant initial value).
     let program = load_model("models/ariane5/case1.ocp");
     let entries = mission_entries(&program);
-    assert_eq!(entries.len(), 1 + 1 + 11 + 11 + 4 + 1);
+    assert_eq!(entries.len(), 1 + 2 + 12 + 11 + 4 + 1);
 }
 
 #[test]

@@ -1,0 +1,109 @@
+//! Shared helpers of the Ariane 5 mission tests (`ariane5_single.rs`, `ariane5_dual.rs`):
+//! locating and checking a mission of `models/ariane5/`, its compile summary (text for the
+//! snapshots), solving it from its file with the checks every solve must pass (status
+//! `Converged`, verification), and reading an output. It must not check a mission's numbers
+//! (each test checks them against the paper).
+
+use ocp::check::check_file;
+use ocp::diag::SourceMap;
+use ocp::nlp::Nlp;
+use ocp::solve::{solve_mission, MissionOutcome, SolveConfig};
+use ocp::transcribe::{transcribe, IntegratorChoice, TranscribeOptions};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+pub fn library() -> ocp::builtins::BuiltinLibrary {
+    ocp::cli::builtin_library(&ocp::cli::options_from_env())
+        .expect("the stdlib's coast field loads")
+}
+
+pub fn mission(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("models/ariane5")
+        .join(format!("{name}.ocp"))
+}
+
+pub fn compile(path: &Path) -> ocp::ir::Program {
+    let mut sources = SourceMap::new();
+    match check_file(path, &ocp::cli::options_from_env(), &mut sources) {
+        Ok(p) => p,
+        Err(d) => panic!(
+            "{} does not check:\n{}",
+            path.display(),
+            ocp::diag::render_plain(&sources, &d)
+        ),
+    }
+}
+
+/// The compile summary (as `tests/missions.rs`): the checker's one-line summary, each phase's
+/// model, link and node count, the solve steps with the constraints they leave out, and the
+/// size of the full NLP (every constraint in).
+pub fn compile_summary(path: &Path) -> String {
+    let program = compile(path);
+    let mut text = String::new();
+    let _ = writeln!(text, "compile: {}", ocp::cli::summary(&program));
+    let (nlp, _) = transcribe(
+        &program,
+        &library(),
+        &TranscribeOptions::default(),
+        &IntegratorChoice::default(),
+    )
+    .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
+    for p in &nlp.plan().phases {
+        let phase = &program.phases[p.phase];
+        let link = phase.link.as_ref().map_or(String::new(), |l| {
+            let kind = match l.kind {
+                ocp::ir::LinkKind::After => "after",
+                ocp::ir::LinkKind::Branch => "branch from",
+            };
+            format!(" {kind} {}", program.phases[l.predecessor].name)
+        });
+        let _ = writeln!(
+            text,
+            "phase {}: {}{link}, {} nodes",
+            p.name,
+            p.model,
+            p.node_tau.len()
+        );
+    }
+    for step in &program.solve_steps {
+        let _ = writeln!(text, "step {} without {:?}", step.name, step.without);
+    }
+    let _ = writeln!(
+        text,
+        "nlp: {} variables, {} constraints, {} Jacobian nonzeros, {} Hessian blocks",
+        nlp.n_vars(),
+        nlp.n_cons(),
+        nlp.jacobian_pattern().nnz(),
+        nlp.hessian_blocks().len()
+    );
+    text
+}
+
+pub fn output(outputs: &[(String, f64, String)], name: &str) -> f64 {
+    outputs
+        .iter()
+        .find(|(n, _, _)| n == name)
+        .map(|(_, v, _)| *v)
+        .unwrap_or_else(|| panic!("output `{name}` missing"))
+}
+
+/// Solves `models/ariane5/NAME.ocp` from its file with its own settings and solve steps, and
+/// asserts that the last step converged and the solution passes verification.
+pub fn solve_converged_and_verified(name: &str) -> MissionOutcome {
+    let program = compile(&mission(name));
+    let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
+    let outcome = solve_mission(&program, &library(), &config, None, &mut std::io::sink())
+        .unwrap_or_else(|d| panic!("{name} does not transcribe: {}", d.message));
+    assert_eq!(
+        outcome.result.status,
+        ocp::sqp::SqpStatus::Converged,
+        "{name}: last step's status"
+    );
+    assert!(
+        outcome.verification.passed,
+        "{name}: verification: {}",
+        outcome.verification.message
+    );
+    outcome
+}
