@@ -179,3 +179,28 @@ fn a_copy_under_another_name_checks_the_same() {
         }
     }
 }
+
+/// Negative zero is zero: a `-0` bound, start time or constant folds to +0, so no sign of
+/// zero reaches the NLP or the solution files.
+#[test]
+fn negative_zero_is_zero() {
+    let text = "const z = -0 [m]\nconst w = -0.0 * 5\nmodel m {\n  state x [m] in [-0, 1]\n  control u in [-0, 1]\n  der x = u * 1 [m/s]\n}\nphase p: m {\n  start = -0 [s]\n  end = 1 [s]\n  initial { x = -0 [m] }\n}\nminimize p.end.x\n";
+    let program = check_text(text).expect("-0 checks");
+    for c in &program.consts {
+        assert!(
+            c.value == 0.0 && c.value.is_sign_positive(),
+            "{}: {}",
+            c.name,
+            c.value
+        );
+    }
+    let env = ocp::ir::EvalEnv::default();
+    let bounds = program.models[0].states[0].bounds.as_ref().expect("bounds");
+    let lower = ocp::ir::eval_const(&program, &bounds.lower, &env).expect("constant");
+    assert!(lower == 0.0 && lower.is_sign_positive(), "{lower}");
+    let Some(ocp::ir::TimeSpec::Fixed(start)) = &program.phases[0].start else {
+        panic!("fixed start");
+    };
+    let start = ocp::ir::eval_const(&program, start, &env).expect("constant");
+    assert!(start == 0.0 && start.is_sign_positive(), "{start}");
+}

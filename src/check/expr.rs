@@ -191,7 +191,45 @@ impl Checker<'_> {
         (ie, ty)
     }
 
+    /// Checks an expression; a constant operation whose value is not finite although its
+    /// operands are (`0/0`, `1e308 * 10`, `log(0)`, `sqrt(-1)`, `f(0)` with `f(x) = 1/x`) is
+    /// E0213 and becomes an error expression, so it is reported once, where it arises.
     pub(crate) fn expr(&mut self, e: &ast::Expr, ctx: &Ctx) -> (ir::Expr, Ty) {
+        let (ie, ty) = self.expr_unfolded(e, ctx);
+        if ty == Ty::Error || ty == Ty::Bool {
+            return (ie, ty);
+        }
+        let operands: Vec<&ir::Expr> = match &ie.kind {
+            ExprKind::Unary(_, a) => vec![a],
+            ExprKind::Sum(t) | ExprKind::Product(t) => t.iter().map(|(_, x)| x).collect(),
+            ExprKind::Pow(a, b) => vec![a, b],
+            ExprKind::Call(_, args) | ExprKind::Builtin(_, args) => args.iter().collect(),
+            _ => return (ie, ty),
+        };
+        let env = ir::EvalEnv::default();
+        let Some(v) = ir::eval_const_raw(&self.program, &ie, &env) else {
+            return (ie, ty);
+        };
+        let operands_finite = operands
+            .iter()
+            .all(|o| ir::eval_const_raw(&self.program, o, &env).is_some_and(f64::is_finite));
+        if v.is_nan() || (v.is_infinite() && operands_finite) {
+            let what = if v.is_nan() {
+                "this evaluates to NaN (not a number)".to_string()
+            } else {
+                format!("this evaluates to {v}")
+            };
+            self.report(
+                Diagnostic::error("E0213", "constant expression is not a finite number")
+                    .with_primary(e.span, what)
+                    .with_help("an overflow, a division by zero, a logarithm of 0 or a square root of a negative number has no value; check the expression"),
+            );
+            return error_expr(e.span);
+        }
+        (ie, ty)
+    }
+
+    fn expr_unfolded(&mut self, e: &ast::Expr, ctx: &Ctx) -> (ir::Expr, Ty) {
         let span = e.span;
         match &e.kind {
             ast::ExprKind::Error => error_expr(span),

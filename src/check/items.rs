@@ -62,14 +62,31 @@ impl Checker<'_> {
             self.consts[id].progress = Progress::Failed;
             return false;
         }
-        match ir::eval_const(&self.program, &e, &ir::EvalEnv::default()) {
+        match ir::eval_const_raw(&self.program, &e, &ir::EvalEnv::default()) {
             Some(v) if v.is_finite() => {
                 self.program.consts[id].value = v;
                 self.program.consts[id].dim = ty.dim();
                 self.consts[id].progress = Progress::Done;
                 true
             }
-            _ => {
+            Some(v) => {
+                let what = if v.is_nan() {
+                    "this evaluates to NaN (not a number)".to_string()
+                } else {
+                    format!("this evaluates to {v}: it overflows a 64-bit float")
+                };
+                self.report(
+                    Diagnostic::error(
+                        "E0213",
+                        format!("constant `{}` is not a finite number", decl.name.name),
+                    )
+                    .with_primary(decl.value.span, what)
+                    .with_help("a division by zero, a logarithm of 0 or a square root of a negative number gives no value; check the expression"),
+                );
+                self.consts[id].progress = Progress::Failed;
+                false
+            }
+            None => {
                 self.report(
                     Diagnostic::error("E0212", format!("`{}` is not a compile-time constant", decl.name.name))
                         .with_primary(decl.value.span, "this cannot be evaluated when compiling")
@@ -309,11 +326,14 @@ impl Checker<'_> {
         }
         let mut ir_states = Vec::new();
         for (s, unit) in &states {
+            let reported = self.diags.len();
             let nominal = s
                 .nominal
                 .as_ref()
                 .map(|n| self.expr_in_unit(n, &ctx, *unit, "a nominal value").0);
-            if let Some(n) = &nominal {
+            // An expression already reported (E0213) is not judged again as a scale.
+            let nominal_reported = self.diags.len() > reported;
+            if let Some(n) = nominal.as_ref().filter(|_| !nominal_reported) {
                 if let Some(v) = ir::eval_const(&self.program, n, &ir::EvalEnv::default()) {
                     if !(v > 0.0 && v.is_finite()) {
                         self.report(

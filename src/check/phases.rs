@@ -285,7 +285,12 @@ impl Checker<'_> {
                     self.report(
                         Diagnostic::error(
                             "E0703",
-                            format!("{what} needs between 1 and 1000000 intervals, found {n}"),
+                            if *n == u64::MAX {
+                                // The parser saturates counts that do not fit in 64 bits.
+                                format!("{what} needs between 1 and 1000000 intervals, found a number beyond 2^64")
+                            } else {
+                                format!("{what} needs between 1 and 1000000 intervals, found {n}")
+                            },
                         )
                         .with_primary(*span, "not a usable count"),
                     );
@@ -497,7 +502,11 @@ impl Checker<'_> {
                         self.report(
                             Diagnostic::error(
                                 "E0703",
-                                format!("`path_points` needs between 1 and 1000 points, found {n}"),
+                                if *n == u64::MAX {
+                                    "`path_points` needs between 1 and 1000 points, found a number beyond 2^64".to_string()
+                                } else {
+                                    format!("`path_points` needs between 1 and 1000 points, found {n}")
+                                },
                             )
                             .with_primary(*span, "not a usable count"),
                         );

@@ -5,7 +5,8 @@
 //! Owns the conversion from the solve stage's `MissionOutcome` (NLP layout, variables,
 //! multipliers) to the report's plain data, and reading a warm-start solution file into
 //! values by variable meaning. Exit codes: 0 converged (or acceptable), 1 compile errors,
-//! 2 usage, 3 not converged (results still written).
+//! 2 usage, 3 not converged (results still written), 130 stopped by Ctrl-C after the current
+//! iteration (results still written).
 
 use super::{
     builtin_library, coast_lines, options_from_env, output, EXIT_ERRORS, EXIT_OK, EXIT_USAGE,
@@ -35,6 +36,21 @@ type Mark = (String, f64, f64);
 
 /// Exit code: the solver did not converge (results are still written).
 pub const EXIT_NOT_CONVERGED: i32 = 3;
+/// Exit code: stopped by Ctrl-C (SIGINT) after the current iteration (results still
+/// written); 128 + SIGINT, as a shell reports a process killed by it.
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// Ctrl-C asks the solver to stop after its current iteration (`sqp::stop`); a second
+/// Ctrl-C, while the first is being honoured, ends the process at once with 130.
+fn install_interrupt_handler() {
+    use signal_hook::consts::SIGINT;
+    let flag = crate::sqp::stop::flag();
+    // Registration fails only for forbidden signals (SIGKILL...), never for SIGINT; without
+    // it Ctrl-C keeps its default meaning, which loses the run but nothing written.
+    let _ =
+        signal_hook::flag::register_conditional_shutdown(SIGINT, EXIT_INTERRUPTED, flag.clone());
+    let _ = signal_hook::flag::register(SIGINT, flag);
+}
 
 pub struct SolveArgs {
     pub file: PathBuf,
@@ -106,6 +122,7 @@ pub fn run_solve(args: SolveArgs) -> i32 {
             }
         },
     };
+    install_interrupt_handler();
     // With --json, stdout carries only the document: the log goes to stderr.
     let outcome = {
         let mut stderr = std::io::stderr();
@@ -141,7 +158,9 @@ pub fn run_solve(args: SolveArgs) -> i32 {
             println!("results written to {}", dir.display());
         }
     }
-    if outcome.result.status.is_success() {
+    if crate::sqp::stop::requested() {
+        EXIT_INTERRUPTED
+    } else if outcome.result.status.is_success() {
         EXIT_OK
     } else {
         EXIT_NOT_CONVERGED

@@ -17,8 +17,16 @@ pub struct EvalEnv {
 const MAX_CALL_DEPTH: usize = 64;
 
 /// The value of a constant expression, or `None` if it is not constant (or not finite).
+/// Negative zero folds to zero (`-0` is 0: no bound, time or guess carries the sign).
 pub fn eval_const(program: &Program, expr: &Expr, env: &EvalEnv) -> Option<f64> {
-    eval(program, expr, env, 0).filter(|v| !v.is_nan())
+    eval_const_raw(program, expr, env).filter(|v| !v.is_nan())
+}
+
+/// The value of a constant expression, NaN and infinities included (`0/0`, `1e308 * 10`), or
+/// `None` if it is not constant: lets the checker tell "not constant" from "not finite".
+pub fn eval_const_raw(program: &Program, expr: &Expr, env: &EvalEnv) -> Option<f64> {
+    // `-0.0 + 0.0` is `+0.0`; every other value is unchanged.
+    eval(program, expr, env, 0).map(|v| v + 0.0)
 }
 
 fn bool_value(b: bool) -> f64 {

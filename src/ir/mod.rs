@@ -10,7 +10,7 @@ mod dim;
 mod eval;
 
 pub use dim::{Dim, BASE_UNITS};
-pub use eval::{eval_const, EvalEnv};
+pub use eval::{eval_const, eval_const_raw, EvalEnv};
 
 use crate::diag::Span;
 

@@ -39,6 +39,8 @@ pub mod status {
     pub const MAX_ITERATIONS: &str = "max_iterations";
     /// The wall-time limit was reached.
     pub const TIME_LIMIT: &str = "time_limit";
+    /// Stopped by Ctrl-C (SIGINT) after the current iteration.
+    pub const INTERRUPTED: &str = "interrupted";
     /// No step decreased the merit function.
     pub const LINE_SEARCH_FAILURE: &str = "line_search_failure";
     /// The QP solver failed on a subproblem.
@@ -64,6 +66,7 @@ pub mod status {
             SqpStatus::LocallyInfeasible => INFEASIBLE,
             SqpStatus::IterationLimit => MAX_ITERATIONS,
             SqpStatus::TimeLimit => TIME_LIMIT,
+            SqpStatus::Interrupted => INTERRUPTED,
             SqpStatus::LineSearchFailure => LINE_SEARCH_FAILURE,
             SqpStatus::QpFailure(_) => QP_FAILURE,
             SqpStatus::EvaluationError(_) => EVALUATION_ERROR,

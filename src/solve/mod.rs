@@ -146,7 +146,12 @@ pub fn solve_mission(
         if result.x.iter().all(|v| v.is_finite()) {
             previous = Some(warm::by_label(shooting.plan(), &result.x));
         }
+        let interrupted = result.status == SqpStatus::Interrupted;
         last = Some((shooting, result, config));
+        if interrupted {
+            // Ctrl-C: the later steps are not run; this step's point is the result.
+            break;
+        }
     }
     let Some((mut shooting, result, config)) = last else {
         return Err(Diagnostic::error(
@@ -168,6 +173,14 @@ pub fn solve_mission(
         max_steps: 1_000_000,
     };
     let verification = match build(program, library, &config, &last_step, &tight) {
+        // An interrupted solve ends now: re-integration at tight tolerances can take long.
+        Ok(_) if result.status == SqpStatus::Interrupted => VerifyReport {
+            passed: false,
+            max_violation: f64::INFINITY,
+            tolerance: config.verify_tolerance,
+            worst: Vec::new(),
+            message: "not verified: the solve was interrupted".into(),
+        },
         Ok(mut t) => verify::verify(&mut t, &x, config.verify_tolerance),
         Err(d) => VerifyReport {
             passed: false,

@@ -512,6 +512,9 @@ pub fn solve_from(
         if elapsed >= settings.time_limit {
             break SqpStatus::TimeLimit;
         }
+        if super::stop::requested() {
+            break SqpStatus::Interrupted;
+        }
         let time_left = settings.time_limit - elapsed;
 
         // Stage 2: the Hessian for this QP.

@@ -22,6 +22,9 @@ pub enum SqpStatus {
     IterationLimit,
     /// The wall-time limit `time_limit` was reached.
     TimeLimit,
+    /// A stop was requested (`stop::request`, Ctrl-C in `ocp solve`); the solve ended at an
+    /// iteration boundary, so the point is the last accepted iterate.
+    Interrupted,
     /// No step length down to `min_step_length` decreased the merit function, even after a
     /// Hessian reset.
     LineSearchFailure,
@@ -50,6 +53,9 @@ impl fmt::Display for SqpStatus {
             SqpStatus::LocallyInfeasible => f.write_str("locally infeasible"),
             SqpStatus::IterationLimit => f.write_str("iteration limit reached"),
             SqpStatus::TimeLimit => f.write_str("time limit reached"),
+            SqpStatus::Interrupted => {
+                f.write_str("interrupted (stopped after the current iteration)")
+            }
             SqpStatus::LineSearchFailure => f.write_str("line search failure"),
             SqpStatus::QpFailure(s) => write!(f, "QP failure (Clarabel status {s:?})"),
             SqpStatus::EvaluationError(e) => write!(f, "evaluation error: {e}"),

@@ -84,7 +84,28 @@ impl Builder {
     }
 
     fn number_value(&self, pair: &Pair<Rule>) -> f64 {
-        match pair.as_str().parse::<f64>() {
+        let text = pair.as_str();
+        if text.eq_ignore_ascii_case("nan") {
+            // The grammar reads `nan` as a number so that `nan [m]` meets this message.
+            self.report(
+                Diagnostic::error("E0104", "not-a-number is not a value")
+                    .with_primary(self.span(pair), "NaN cannot be a quantity of a mission")
+                    .with_help("write the number meant; an unbounded bound is written `inf`"),
+            );
+            return 0.0;
+        }
+        match text.parse::<f64>() {
+            Ok(v) if v == 0.0 && mantissa_is_nonzero(text) => {
+                self.report(
+                    Diagnostic::error("E0102", "number literal out of range")
+                        .with_primary(
+                            self.span(pair),
+                            "this is below the smallest 64-bit float and would read as 0",
+                        )
+                        .with_help("write 0 if zero is meant, or use a larger unit"),
+                );
+                0.0
+            }
             Ok(v) if v.is_finite() => v,
             _ => {
                 self.report(
@@ -1188,4 +1209,11 @@ fn is_punct(p: &Pair<Rule>) -> bool {
             | Rule::kw_let
             | Rule::kw_der
     )
+}
+
+/// True when a decimal literal's digits before the exponent are not all zero.
+fn mantissa_is_nonzero(text: &str) -> bool {
+    text.split(['e', 'E'])
+        .next()
+        .is_some_and(|m| m.bytes().any(|b| (b'1'..=b'9').contains(&b)))
 }

@@ -73,7 +73,30 @@ impl ControlGrid {
     }
 
     /// The piece that governs the open interval around `tau_mid`.
+    /// The same as the first piece of `pieces()` holding `tau_mid`, found without building
+    /// the list (a bisection over the knots): assembly calls this once per sub-interval, so a
+    /// linear scan made grids of 10^5 knots take minutes (found by tests/fuzz_frontend.rs).
     pub fn piece_at(&self, tau_mid: f64) -> (f64, f64, Piece) {
+        let mut start = 0.0;
+        for &(end, value) in &self.fixed {
+            if end > start && tau_mid >= start && tau_mid < end {
+                return (start, end, Piece::Fixed(value));
+            }
+            start = end;
+        }
+        let n = self.knots.len();
+        let piece = |k: usize| match self.kind {
+            Kind::Constant => Piece::Constant(k),
+            Kind::Linear => Piece::Linear(k, k + 1),
+        };
+        if n >= 2 {
+            // Knots increase: the last knot at or below tau_mid starts the piece holding it.
+            let k = self.knots.partition_point(|&x| x <= tau_mid);
+            if (1..n).contains(&k) {
+                return (self.knots[k - 1], self.knots[k], piece(k - 1));
+            }
+            return (self.knots[n - 2], self.knots[n - 1], piece(n - 2));
+        }
         let pieces = self.pieces();
         let last = pieces.len().saturating_sub(1);
         pieces
@@ -172,5 +195,34 @@ mod tests {
                 .abs()
                 < 1e-15
         );
+    }
+
+    #[test]
+    fn piece_at_is_the_first_piece_holding_the_point() {
+        let mut g = grid();
+        let constant = ControlGrid {
+            kind: Kind::Constant,
+            fixed: vec![(0.1, 0.5), (0.3, 0.7)],
+            knots: vec![0.3, 0.35, 0.8, 1.0],
+            knot_vars: vec![1, 2, 3],
+            ..grid()
+        };
+        for grid in [&mut g, &mut constant.clone()] {
+            let pieces = grid.pieces();
+            let reference = |tau: f64| {
+                pieces
+                    .iter()
+                    .copied()
+                    .find(|&(a, b, _)| tau >= a && tau < b)
+                    .unwrap_or(pieces[pieces.len() - 1])
+            };
+            for i in 0..=1000 {
+                let tau = i as f64 / 1000.0;
+                assert_eq!(grid.piece_at(tau), reference(tau), "tau {tau}");
+            }
+            for tau in [-1.0, 2.0, f64::NAN, 0.6, 0.2, 1.0] {
+                assert_eq!(grid.piece_at(tau), reference(tau), "tau {tau}");
+            }
+        }
     }
 }

@@ -257,10 +257,14 @@ pub fn simulate_guess(
         } else {
             vec![start.clone(); times.len()]
         };
+        // The state at the first output time within 1e-12 of `tau`. Times increase, so a
+        // bisection finds it (a scan per node and knot made 10^5-node grids quadratic).
+        let sorted = times.windows(2).all(|w| w[0] <= w[1]);
         let at = |tau: f64| -> &Vec<f64> {
-            let k = times
-                .iter()
-                .position(|&t| (t - tau).abs() <= 1e-12)
+            let near = |t: f64| (t - tau).abs() <= 1e-12;
+            let k = Some(times.partition_point(|&t| t < tau && !near(t)))
+                .filter(|&k| sorted && k < times.len() && near(times[k]))
+                .or_else(|| times.iter().position(|&t| near(t)))
                 .unwrap_or(0);
             &states[k]
         };
