@@ -1,16 +1,20 @@
 //! Whole-mission solve times of the classic benchmarks: check, transcribe (with the guess
-//! simulation), solve every step and verify, as `ocp solve` does, timed with
-//! `std::time::Instant`; medians of `REPEATS` runs (default 3). Prints a Markdown table with
-//! status, SQP iterations, interval integrations, the SQP's split into QP and NLP evaluation
-//! time, the verification and the objective beside the published value.
-//! Run with `cargo bench --bench solve_classic` (`-- goddard delta3` for a subset); compare with
-//! the CasADi + IPOPT peers (`bash benches/peers/run_all.sh`) in the same session on the same
-//! machine, as docs/performance.md does. The load average is printed first: on a shared machine
-//! it matters more than repetition.
+//! simulation), solve every step and verify, as `ocp solve` does; medians of `REPEATS` runs
+//! (default 3) of wall time (`std::time::Instant`) and of the thread's CPU time (nanoseconds
+//! from `/proc/thread-self/schedstat`; the solve is single-threaded). Prints a Markdown table
+//! with status, SQP iterations, interval integrations, the SQP's split into QP and NLP
+//! evaluation time, the verification and the objective beside the published value; with
+//! `OCP_BENCH_JSON=FILE` it also appends one JSON object per mission to FILE (read by
+//! `benches/peers/compare.py`).
+//! Run with `cargo bench --bench solve_classic` (`-- goddard delta3` for a subset); the
+//! comparison with CasADi + IPOPT in the same session is `bash benches/peers/compare.sh`
+//! (docs/performance.md). The load average is printed first: on a shared machine it matters
+//! more than repetition.
 
 use ocp::check::check_file;
 use ocp::diag::SourceMap;
 use ocp::solve::{solve_mission, SolveConfig};
+use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
@@ -26,6 +30,20 @@ const MISSIONS: [(&str, f64, &str); 8] = [
     ("ascent2d", 2592.7, "peer N=100"),
 ];
 
+/// CPU time of the calling thread in seconds (NaN where /proc/thread-self/schedstat is
+/// missing; its first field is the time on a CPU in nanoseconds).
+fn thread_cpu_time() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
 fn main() {
     let repeats: usize = std::env::var("REPEATS")
         .ok()
@@ -36,53 +54,82 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
+    let mut json = std::env::var_os("OCP_BENCH_JSON").map(|p| {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&p)
+            .expect("OCP_BENCH_JSON names a writable file")
+    });
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average (1, 5, 15 min): {}", load.trim());
     println!();
     let library =
         ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib loads");
-    println!("| mission | status | iterations | integrations | wall time [s] (median of {repeats}) | QP [s] | QPs | evaluation [s] | verification | objective | published | rel. error |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| mission | status | iterations | integrations | wall [s] | CPU [s] | QP [s] | QPs | QP iterations | evaluation [s] | verification | objective | published | rel. error |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (stem, published, source) in MISSIONS {
         if !only.is_empty() && !only.iter().any(|o| o == stem) {
             continue;
         }
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("models/classic/{stem}.ocp"));
-        let mut times = Vec::new();
+        let mut walls = Vec::new();
+        let mut cpus = Vec::new();
         let mut last = None;
         for _ in 0..repeats {
             let start = Instant::now();
+            let cpu_start = thread_cpu_time();
             let mut sources = SourceMap::new();
             let program = match check_file(&path, &ocp::cli::options_from_env(), &mut sources) {
                 Ok(p) => p,
                 Err(_) => {
-                    println!("| {stem} | does not check | | | | | | | | | | |");
+                    println!("| {stem} | does not check | | | | | | | | | | | | |");
                     break;
                 }
             };
             let config = SolveConfig::from_program(&program).expect("valid settings");
             let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink());
-            times.push(start.elapsed().as_secs_f64());
+            cpus.push(thread_cpu_time() - cpu_start);
+            walls.push(start.elapsed().as_secs_f64());
             last = outcome.ok();
         }
         let Some(outcome) = last else {
             continue;
         };
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
+        let (wall, cpu) = (median(walls.clone()), median(cpus.clone()));
         let r = &outcome.result;
+        let rel_error = ((outcome.objective - published) / published).abs();
         println!(
-            "| {stem} | {} | {} | {} | {median:.3} | {:.2} | {} | {:.2} | {} ({:.1e}) | {:.9} | {published} ({source}) | {:.1e} |",
+            "| {stem} | {} | {} | {} | {wall:.3} | {cpu:.3} | {:.3} | {} | {} | {:.3} | {} ({:.1e}) | {:.9} | {published} ({source}) | {rel_error:.1e} |",
             r.status,
             outcome.iterations,
             outcome.shooting.integrations,
             r.qp_time,
             r.qp_solves,
+            r.qp_iterations,
             r.evaluation_time,
             if outcome.verification.passed { "passed" } else { "FAILED" },
             outcome.verification.max_violation,
             outcome.objective,
-            ((outcome.objective - published) / published).abs()
         );
+        if let Some(file) = json.as_mut() {
+            let record = serde_json::json!({
+                "mission": stem,
+                "status": r.status.to_string(),
+                "verified": outcome.verification.passed,
+                "iterations": outcome.iterations,
+                "wall": wall,
+                "cpu": cpu,
+                "wall_all": walls,
+                "cpu_all": cpus,
+                "qp_time": r.qp_time,
+                "qp_iterations": r.qp_iterations,
+                "evaluation_time": r.evaluation_time,
+                "objective": outcome.objective,
+                "published": published,
+                "rel_error": rel_error,
+            });
+            writeln!(file, "{record}").expect("OCP_BENCH_JSON is writable");
+        }
     }
 }

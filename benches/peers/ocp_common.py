@@ -166,6 +166,7 @@ def _record(st, t_call):
         'success': bool(st.get('success')),
         'iters': int(st.get('iter_count', -1)),
         't_wall_total': float(st.get('t_wall_total', float('nan'))),
+        't_proc_total': float(st.get('t_proc_total', float('nan'))),
         't_eval': float(t_eval),
         't_call': float(t_call),
         'n_eval': {k: int(st.get('n_call_' + k, 0)) for k in EVAL_KEYS if st.get('n_call_' + k, 0)},
@@ -287,6 +288,8 @@ def median_summary(res):
         'f': runs[-1]['f'],
         't_wall_total': med('t_wall_total'), 't_eval': med('t_eval'), 't_call': med('t_call'),
         't_wall_all': [r['t_wall_total'] for r in runs],
+        't_proc_total': med('t_proc_total'),
+        't_proc_all': [r['t_proc_total'] for r in runs],
         'n_eval': runs[-1]['n_eval'],
         't_eval_by': {k: statistics.median(r['t_eval_by'].get(k, 0.0) for r in runs)
                       for k in runs[-1]['t_eval_by']},

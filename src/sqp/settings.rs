@@ -139,9 +139,17 @@ pub struct SqpSettings {
     pub hessian_min_eigenvalue: f64,
     /// Iterations of Clarabel per QP. Default 200.
     pub qp_max_iterations: u32,
-    /// Clarabel's gap and feasibility tolerances (tol_gap_abs, tol_gap_rel, tol_feas).
-    /// Default 1e-10.
+    /// Clarabel's gap and feasibility tolerances (tol_gap_abs, tol_gap_rel, tol_feas) near
+    /// the solution: the tightest tolerance of the inexact QP solves. Default 1e-10.
     pub qp_tolerance: f64,
+    /// The loosest QP tolerance, used far from the solution. Default 1e-10, the same as
+    /// `qp_tolerance`: inexact solves are off (1e-8 saves 20-40 % of the QP iterations on the
+    /// classic missions but sends HS116 to another local minimum; docs/performance.md).
+    pub qp_loose_tolerance: f64,
+    /// Inexact QP solves: each iteration's QP tolerance is this factor times the largest
+    /// scaled KKT measure (primal, stationarity, complementarity) at the current point,
+    /// clamped to [`qp_tolerance`, `qp_loose_tolerance`]. Default 1e-2.
+    pub qp_tolerance_factor: f64,
 }
 
 impl Default for SqpSettings {
@@ -167,6 +175,8 @@ impl Default for SqpSettings {
             hessian_min_eigenvalue: 1e-8,
             qp_max_iterations: 200,
             qp_tolerance: 1e-10,
+            qp_loose_tolerance: 1e-10,
+            qp_tolerance_factor: 1e-2,
         }
     }
 }
@@ -277,6 +287,13 @@ impl SqpSettings {
                 message: "must lie in (0, 1e-3)".into(),
             });
         }
+        if !(self.qp_loose_tolerance >= self.qp_tolerance && self.qp_loose_tolerance < 1e-3) {
+            return Err(SettingsError::OutOfRange {
+                key: "qp_loose_tolerance".into(),
+                message: "must lie in [qp_tolerance, 1e-3)".into(),
+            });
+        }
+        positive("qp_tolerance_factor", self.qp_tolerance_factor)?;
         Ok(())
     }
 

@@ -161,7 +161,11 @@ struct Qps {
     normal: QpLayout,
     elastic: QpLayout,
     max_iterations: u32,
+    /// This iteration's tolerance of the normal QP and its second-order correction.
     tolerance: f64,
+    /// The elastic and feasibility QPs, which decide local infeasibility, always use the
+    /// tightest tolerance (`qp_tolerance`).
+    tight_tolerance: f64,
     solves: usize,
     iterations: usize,
     seconds: f64,
@@ -178,7 +182,11 @@ impl Qps {
         let start = Instant::now();
         let options = QpOptions {
             max_iterations: self.max_iterations,
-            tolerance: self.tolerance,
+            tolerance: if elastic {
+                self.tight_tolerance
+            } else {
+                self.tolerance
+            },
             time_limit: time_left,
         };
         let layout = if elastic { &self.elastic } else { &self.normal };
@@ -187,6 +195,26 @@ impl Qps {
         self.iterations += sol.iterations as usize;
         self.seconds += start.elapsed().as_secs_f64();
         sol
+    }
+}
+
+/// The QP tolerance of one iteration (inexact QP solves, docs/solver.md): a fixed fraction
+/// of the largest scaled KKT measure at the current point, within [`qp_tolerance`,
+/// `qp_loose_tolerance`]. Far from the solution a loose QP gives a step as good for the SQP
+/// as an exact one, at fewer interior-point iterations; near it the tolerance tightens with
+/// the KKT measures, so the final steps and multipliers are as accurate as before. At the
+/// acceptable level the tightest tolerance is used (a solve that stalls there, as HS116
+/// does, must end at the point a tight QP gives).
+fn qp_tolerance(settings: &SqpSettings, measures: &KktMeasures) -> f64 {
+    let largest = measures
+        .primal
+        .max(measures.stationarity)
+        .max(measures.complementarity);
+    let loose = settings.qp_loose_tolerance.max(settings.qp_tolerance);
+    if largest.is_finite() {
+        (settings.qp_tolerance_factor * largest).clamp(settings.qp_tolerance, loose)
+    } else {
+        settings.qp_tolerance
     }
 }
 
@@ -399,6 +427,7 @@ pub fn solve_from(
         elastic: QpLayout::new(&pattern, &qp_bounds, &blocks, true),
         max_iterations: settings.qp_max_iterations,
         tolerance: settings.qp_tolerance,
+        tight_tolerance: settings.qp_tolerance,
         solves: 0,
         iterations: 0,
         seconds: 0.0,
@@ -525,6 +554,11 @@ pub fn solve_from(
             }
         }
         let clipped = hessian.qp_upper_values(&mut hessian_upper);
+        qps.tolerance = if acceptable_now {
+            settings.qp_tolerance
+        } else {
+            qp_tolerance(settings, &measures)
+        };
 
         // Stage 3: the QP step (normal, or elastic when the linearisation is inconsistent).
         let (_, theta) = violation(&state.g, kkt_bounds.g_lower, kkt_bounds.g_upper);
