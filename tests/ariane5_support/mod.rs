@@ -91,14 +91,32 @@ pub fn output(outputs: &[(String, f64, String)], name: &str) -> f64 {
 /// Solves `models/ariane5/NAME.ocp` from its file with its own settings and solve steps, and
 /// asserts that the last step converged and the solution passes verification.
 pub fn solve_converged_and_verified(name: &str) -> MissionOutcome {
+    solve_and_verify(name, &[ocp::sqp::SqpStatus::Converged])
+}
+
+/// As `solve_converged_and_verified`, with the last step's status `Converged` or `Acceptable`
+/// (the KKT conditions at the acceptable level; case 2, docs/results.md).
+// Used by `ariane5_dual.rs` only; each test crate compiles this module on its own.
+#[allow(dead_code)]
+pub fn solve_acceptable_and_verified(name: &str) -> MissionOutcome {
+    solve_and_verify(
+        name,
+        &[
+            ocp::sqp::SqpStatus::Converged,
+            ocp::sqp::SqpStatus::Acceptable,
+        ],
+    )
+}
+
+fn solve_and_verify(name: &str, statuses: &[ocp::sqp::SqpStatus]) -> MissionOutcome {
     let program = compile(&mission(name));
     let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
     let outcome = solve_mission(&program, &library(), &config, None, &mut std::io::sink())
         .unwrap_or_else(|d| panic!("{name} does not transcribe: {}", d.message));
-    assert_eq!(
-        outcome.result.status,
-        ocp::sqp::SqpStatus::Converged,
-        "{name}: last step's status"
+    assert!(
+        statuses.contains(&outcome.result.status),
+        "{name}: last step's status {:?}",
+        outcome.result.status
     );
     assert!(
         outcome.verification.passed,
