@@ -1,20 +1,9 @@
 //! The `ocp` binary: exit codes (0 clean, 1 errors, 2 usage), plain diagnostics when piped,
 //! the one-line summary, and `ocp explain`.
 
-use std::process::Command;
+mod cli_common;
 
-fn ocp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ocp"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the ocp binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use cli_common::ocp;
 
 #[test]
 fn a_clean_mission_exits_0_with_a_summary() {

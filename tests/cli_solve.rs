@@ -4,27 +4,9 @@
 //! Values are checked against the published brachistochrone optimum (benchmarks.md 6.1:
 //! the analytic cycloid, t* = 0.824759143 s).
 
-use std::path::PathBuf;
-use std::process::Command;
+mod cli_common;
 
-fn ocp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ocp"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the ocp binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ocp-cli-solve-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use cli_common::{ocp, scratch};
 
 const BRACHISTOCHRONE_T: f64 = 0.824759143;
 

@@ -1,7 +1,7 @@
 //! Fuzzing the front end and compilation: parse → check → lower → tape. Every `.ocp` file of
 //! `models/`, `stdlib/` and `tests/ui/` seeds mutations (byte and token deletion, duplication,
 //! splicing between files, numbers replaced by `1e999`, `nan`, huge integers, `-0`, nothing,
-//! deep nesting); each mutant is checked and, when it checks, every model is lowered to its
+//! deep nesting, swapped tokens, a unit bracket's contents replaced); each mutant is checked and, when it checks, every model is lowered to its
 //! right-hand-side tape and the whole mission is assembled (every phase point tape and the
 //! mission tape compiled). Nothing may panic, and every failure must be a diagnostic with an
 //! error code and a primary span inside its file.
@@ -154,6 +154,12 @@ const NUMBERS: &[&str] = &[
     "-(-0)",
 ];
 
+/// Units put into unit brackets: right ones in the wrong place, a dimensionless one, an
+/// unknown one.
+const UNITS: &[&str] = &[
+    "m", "s", "kg", "km", "N", "deg", "m/s", "kg/s", "1", "W/m^2", "furlong",
+];
+
 fn floor_char(text: &str, mut i: usize) -> usize {
     i = i.min(text.len());
     while !text.is_char_boundary(i) {
@@ -199,7 +205,7 @@ fn mutate_once(rng: &mut TestRng, text: &str) -> String {
     let pick_token = |rng: &mut TestRng| -> Option<(usize, usize)> {
         (!toks.is_empty()).then(|| toks[rng.random_range(0..toks.len())])
     };
-    match rng.random_range(0u8..10) {
+    match rng.random_range(0u8..11) {
         // Delete a byte range.
         0 => {
             let (s, e) = range(rng, text, 16);
@@ -256,6 +262,19 @@ fn mutate_once(rng: &mut TestRng, text: &str) -> String {
             }
             None => text.to_string(),
         },
+        // Replace the contents of one unit bracket (wrong, unknown or dimensionless units).
+        9 => {
+            let brackets: Vec<usize> = text.match_indices('[').map(|(i, _)| i).collect();
+            if brackets.is_empty() {
+                return text.to_string();
+            }
+            let s = brackets[rng.random_range(0..brackets.len())] + 1;
+            let Some(len) = text[s..].find(']') else {
+                return text.to_string();
+            };
+            let unit = UNITS[rng.random_range(0..UNITS.len())];
+            format!("{}{unit}{}", &text[..s], &text[s + len..])
+        }
         // Swap two tokens.
         _ => {
             let (Some(mut x), Some(mut y)) = (pick_token(rng), pick_token(rng)) else {
@@ -384,6 +403,27 @@ fn the_seed_corpus_is_read() {
     for (path, text) in corpus {
         if let Err(e) = run_front_end(path, text) {
             panic!("{}: {e}", path.display());
+        }
+    }
+}
+
+/// The valid seeds (every mission under `models/`, every library under `stdlib/`) check
+/// without a diagnostic: mutants of them start from a mission that works.
+#[test]
+fn the_valid_seeds_check_clean() {
+    let valid: Vec<_> = corpus()
+        .iter()
+        .filter(|(p, _)| !p.starts_with(base().join("tests/ui")))
+        .collect();
+    assert!(valid.len() >= 20, "models/ and stdlib/ hold the missions");
+    for (path, text) in valid {
+        let mut sources = SourceMap::new();
+        if let Err(d) = check::check_source(path, text, &options(), &mut sources) {
+            panic!(
+                "{}:\n{}",
+                path.display(),
+                ocp::diag::render_plain(&sources, &d)
+            );
         }
     }
 }

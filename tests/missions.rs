@@ -6,7 +6,6 @@
 
 use ocp::check::check_file;
 use ocp::diag::SourceMap;
-use ocp::nlp::Nlp;
 use ocp::solve::{solve_mission, SolveConfig};
 use std::fmt::Write;
 use std::path::Path;
@@ -49,34 +48,7 @@ fn run(path: &Path) -> String {
     let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
     let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink())
         .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
-    let mut text = String::new();
-    let _ = writeln!(text, "compile: {}", ocp::cli::summary(&program));
-    for p in &outcome.shooting.plan().phases {
-        let phase = &program.phases[p.phase];
-        let link = phase.link.as_ref().map_or(String::new(), |l| {
-            let kind = match l.kind {
-                ocp::ir::LinkKind::After => "after",
-                ocp::ir::LinkKind::Branch => "branch from",
-            };
-            format!(" {kind} {}", program.phases[l.predecessor].name)
-        });
-        let _ = writeln!(
-            text,
-            "phase {}: {}{link}, {} nodes",
-            p.name,
-            p.model,
-            p.node_tau.len()
-        );
-    }
-    let nlp = &outcome.shooting;
-    let _ = writeln!(
-        text,
-        "nlp: {} variables, {} constraints, {} Jacobian nonzeros, {} Hessian blocks",
-        nlp.n_vars(),
-        nlp.n_cons(),
-        nlp.jacobian_pattern().nnz(),
-        nlp.hessian_blocks().len()
-    );
+    let mut text = ocp::cli::compile_summary(&program, &outcome.shooting);
     for s in &outcome.steps {
         let _ = writeln!(
             text,

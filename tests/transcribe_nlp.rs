@@ -47,3 +47,22 @@ fn delta3_jacobian_matches_finite_differences() {
 fn ascent2d_jacobian_matches_finite_differences() {
     check_mission("models/classic/ascent2d.ocp");
 }
+
+/// Unnamed mission constraints are numbered by constraint, not by row: a two-sided one keeps
+/// one name for its rows, and the next constraint gets the next number.
+#[test]
+fn unnamed_mission_constraints_are_numbered_by_constraint() {
+    use ocp::nlp::Nlp;
+    let nlp = transcribe_support::shooting(
+        "tests/transcribe_labels/unnamed_mission_constraints.ocp",
+        true,
+    );
+    let mut names: Vec<String> = nlp
+        .con_labels()
+        .iter()
+        .filter(|l| l.name.starts_with("mission constraint"))
+        .map(|l| l.name.clone())
+        .collect();
+    names.dedup();
+    assert_eq!(names, ["mission constraint 1", "mission constraint 2"]);
+}

@@ -2,8 +2,11 @@
 //! diagnostics (colour on a terminal, plain when piped), exit codes. The only module that
 //! touches the terminal; result files are written by `output` (atomically).
 
+mod compile_summary;
 pub mod output;
 pub mod solve;
+
+pub use compile_summary::compile_summary;
 
 use crate::check::{self, CheckOptions, StdlibSource};
 use crate::diag::{self, SourceMap};

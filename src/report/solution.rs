@@ -351,8 +351,23 @@ pub fn display_unit(si_unit: &str, hint: Option<&DisplayUnit>) -> (String, f64) 
             (hint.unit.clone(), hint.si_factor)
         }
         _ if si_unit == "rad" => ("deg".to_string(), std::f64::consts::PI / 180.0),
-        _ => (si_unit.to_string(), 1.0),
+        _ => (named_si_unit(si_unit).unwrap_or(si_unit).to_string(), 1.0),
     }
+}
+
+/// The named SI unit a reader expects for a unit written in base units (`kg*m/s^2` → `N`,
+/// `kg/s^3` → `W/m^2`), factor 1. Only exact matches of `Dim`'s base-unit text are renamed,
+/// so a quantity the mission states in its own unit (a display hint) keeps that unit.
+pub fn named_si_unit(si_unit: &str) -> Option<&'static str> {
+    Some(match si_unit {
+        "kg*m/s^2" => "N",
+        "kg/m/s^2" => "Pa",
+        "kg*m^2/s^2" => "J",
+        "kg*m^2/s^3" => "W",
+        "kg/s^3" => "W/m^2",
+        "kg*m/s" => "N*s",
+        _ => return None,
+    })
 }
 
 impl Series {
@@ -831,6 +846,29 @@ mod tests {
         assert_eq!(quotient_unit("", ""), "1");
         assert_eq!(quotient_unit("kg", "W/m^2"), "kg/(W/m^2)");
         assert_eq!(quotient_unit("", "kg*m"), "1/(kg*m)");
+    }
+
+    #[test]
+    fn named_units_match_the_base_unit_text_the_checker_writes() {
+        use crate::ir::Dim;
+        let named = |e: [i16; 7]| named_si_unit(&Dim(e).to_string());
+        assert_eq!(named([1, 1, -2, 0, 0, 0, 0]), Some("N"));
+        assert_eq!(named([-1, 1, -2, 0, 0, 0, 0]), Some("Pa"));
+        assert_eq!(named([2, 1, -2, 0, 0, 0, 0]), Some("J"));
+        assert_eq!(named([2, 1, -3, 0, 0, 0, 0]), Some("W"));
+        assert_eq!(named([0, 1, -3, 0, 0, 0, 0]), Some("W/m^2"));
+        assert_eq!(named([1, 1, -1, 0, 0, 0, 0]), Some("N*s"));
+        assert_eq!(named([1, 0, -1, 0, 0, 0, 0]), None);
+        // A unit the mission stated keeps its text; only the SI fallback is renamed.
+        let hint = DisplayUnit {
+            unit: "kN".into(),
+            si_factor: 1e3,
+        };
+        assert_eq!(
+            display_unit("kg*m/s^2", Some(&hint)),
+            ("kN".to_string(), 1e3)
+        );
+        assert_eq!(display_unit("kg*m/s^2", None), ("N".to_string(), 1.0));
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! every node together). Knows no colours and no terminal: plain text, `\n` line ends.
 
 use super::solution::{
-    display_unit, quotient_unit, status, ConstraintReport, NamedValue, Solution,
+    display_unit, named_si_unit, quotient_unit, status, ConstraintReport, NamedValue, Solution,
 };
 use std::fmt::Write;
 
@@ -90,7 +90,11 @@ fn with_unit(value: f64, unit: &str) -> String {
     if unit.is_empty() || unit == "1" {
         readable_number(value)
     } else {
-        format!("{} {unit}", readable_number(value))
+        format!(
+            "{} {}",
+            readable_number(value),
+            named_si_unit(unit).unwrap_or(unit)
+        )
     }
 }
 
@@ -423,7 +427,9 @@ fn named_values(out: &mut String, title: &str, values: &[NamedValue]) {
         let unit = if value.unit == "1" {
             String::new()
         } else {
-            value.unit.clone()
+            named_si_unit(&value.unit)
+                .unwrap_or(&value.unit)
+                .to_string()
         };
         table.row(vec![
             value.name.clone(),

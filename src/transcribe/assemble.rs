@@ -209,11 +209,13 @@ pub fn assemble(
             }
         }
     }
-    for c in &program.constraints {
+    // An unnamed mission constraint is numbered by its place among the mission's constraints
+    // (as written, skipped ones counted), so its rows share one name and two constraints never do.
+    for (k, c) in program.constraints.iter().enumerate() {
         if skipped(c) {
             continue;
         }
-        for (k, f) in lower::constraint_rows(program, c).into_iter().enumerate() {
+        for f in lower::constraint_rows(program, c) {
             let (expr, lo, hi) = (f.expr.into_owned(), f.lower, f.upper);
             let name = c
                 .name

@@ -6,10 +6,8 @@
 
 use ocp::check::check_file;
 use ocp::diag::SourceMap;
-use ocp::nlp::Nlp;
 use ocp::solve::{solve_mission, MissionOutcome, SolveConfig};
 use ocp::transcribe::{transcribe, IntegratorChoice, TranscribeOptions};
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 pub fn library() -> ocp::builtins::BuiltinLibrary {
@@ -35,13 +33,10 @@ pub fn compile(path: &Path) -> ocp::ir::Program {
     }
 }
 
-/// The compile summary (as `tests/missions.rs`): the checker's one-line summary, each phase's
-/// model, link and node count, the solve steps with the constraints they leave out, and the
-/// size of the full NLP (every constraint in).
+/// The compile summary (`ocp::cli::compile_summary`, as `tests/missions.rs`) of the full NLP
+/// (every constraint in).
 pub fn compile_summary(path: &Path) -> String {
     let program = compile(path);
-    let mut text = String::new();
-    let _ = writeln!(text, "compile: {}", ocp::cli::summary(&program));
     let (nlp, _) = transcribe(
         &program,
         &library(),
@@ -49,35 +44,7 @@ pub fn compile_summary(path: &Path) -> String {
         &IntegratorChoice::default(),
     )
     .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
-    for p in &nlp.plan().phases {
-        let phase = &program.phases[p.phase];
-        let link = phase.link.as_ref().map_or(String::new(), |l| {
-            let kind = match l.kind {
-                ocp::ir::LinkKind::After => "after",
-                ocp::ir::LinkKind::Branch => "branch from",
-            };
-            format!(" {kind} {}", program.phases[l.predecessor].name)
-        });
-        let _ = writeln!(
-            text,
-            "phase {}: {}{link}, {} nodes",
-            p.name,
-            p.model,
-            p.node_tau.len()
-        );
-    }
-    for step in &program.solve_steps {
-        let _ = writeln!(text, "step {} without {:?}", step.name, step.without);
-    }
-    let _ = writeln!(
-        text,
-        "nlp: {} variables, {} constraints, {} Jacobian nonzeros, {} Hessian blocks",
-        nlp.n_vars(),
-        nlp.n_cons(),
-        nlp.jacobian_pattern().nnz(),
-        nlp.hessian_blocks().len()
-    );
-    text
+    ocp::cli::compile_summary(&program, &nlp)
 }
 
 pub fn output(outputs: &[(String, f64, String)], name: &str) -> f64 {
