@@ -137,8 +137,8 @@ fn child(stem: &str) {
     let payload = outcome
         .outputs
         .iter()
-        .find(|(n, _, _)| n == "payload_kg")
-        .map_or(f64::NAN, |o| o.1);
+        .find(|o| o.name == "payload_kg")
+        .map_or(f64::NAN, |o| o.value);
     let r = &outcome.result;
     let report = serde_json::json!({
         "mission": stem,

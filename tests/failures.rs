@@ -1,6 +1,8 @@
 //! Failure modes of `ocp solve`, each produced by a mission of `tests/failures/`: every one
 //! ends in a named status (or an E-code before the solve), a clear message, the documented
-//! exit code and, once the solver has a point, that point written with `--out`. Also Ctrl-C
+//! exit code and, once the solver has a point, that point written with `--out`: iteration
+//! and time limits, NaN in the dynamics, step-size underflow, a QP failure, a line-search
+//! failure, a derivative that cannot be evaluated, an output without a value. Also Ctrl-C
 //! (SIGINT: stop after the current iteration, write, exit 130), a guess outside a strict
 //! table, outputs that an interrupted or killed run never leaves half-written, and
 //! byte-identical `solution.json` from two runs.
@@ -126,6 +128,152 @@ fn a_guess_outside_a_strict_table_names_the_table_value_and_range() {
     assert!(stderr.contains("table `gain`"), "{stderr}");
     assert!(stderr.contains("is outside [0, 1]"), "{stderr}");
     assert!(stderr.contains("gain(y)"), "{stderr}");
+}
+
+/// The 1-based line of `file` (relative to the crate) that contains `text`.
+fn line_of(file: &str, text: &str) -> u64 {
+    let source = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
+        .expect("mission file");
+    let index = source
+        .lines()
+        .position(|l| l.contains(text))
+        .expect("text in the file");
+    index as u64 + 1
+}
+
+#[test]
+fn a_qp_failure_names_clarabels_status_and_the_iteration() {
+    let dir = scratch("qp-failure");
+    let d = dir.to_str().expect("UTF-8");
+    let (code, stdout, stderr) = ocp(&["solve", "tests/failures/qp_failure.ocp", "--out", d]);
+    assert_eq!(code, 3, "{stdout}{stderr}");
+    let doc = read_json(&dir.join("solution.json"));
+    assert_eq!(doc["status"], "qp_failure");
+    let message = doc["message"].as_str().expect("message");
+    assert!(
+        message.starts_with("QP failure at iteration 0: Clarabel status MaxIterations"),
+        "{message}"
+    );
+    assert!(message.contains("even after a Hessian reset"), "{message}");
+    assert!(stdout.contains(message), "{stdout}");
+    assert_eq!(doc["iterations"], 0);
+    assert_point_written(&doc);
+    // The point is the simulated guess: it starts where `initial` says, and the CSV is there.
+    assert_eq!(
+        doc["phases"]["descent"]["nodes"]["states"]["x"][0].as_f64(),
+        Some(0.0)
+    );
+    assert!(dir.join("descent.csv").exists());
+    // The same mission with the default QP iteration limit converges: the setting is the cause.
+    let (code, stdout, _) = ocp(&[
+        "solve",
+        "tests/failures/qp_failure.ocp",
+        "--set",
+        "sqp.qp_max_iterations=200",
+    ]);
+    assert_eq!(code, 0, "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_line_search_failure_names_the_iteration_and_writes_the_last_iterate() {
+    let dir = scratch("line-search");
+    let d = dir.to_str().expect("UTF-8");
+    let (code, stdout, stderr) = ocp(&["solve", "tests/failures/line_search.ocp", "--out", d]);
+    assert_eq!(code, 3, "{stdout}{stderr}");
+    let doc = read_json(&dir.join("solution.json"));
+    assert_eq!(doc["status"], "line_search_failure");
+    let iterations = doc["iterations"].as_u64().expect("iterations");
+    assert!(iterations >= 1, "{iterations}");
+    let message = doc["message"].as_str().expect("message");
+    assert_eq!(
+        message,
+        format!(
+            "line search failure at iteration {iterations}: no step length decreased the merit \
+             function, even after a Hessian reset"
+        )
+    );
+    assert_point_written(&doc);
+    // The last iterate is on the near side of the jump: the descent takes at least 0.9 s,
+    // and the objective there is the smooth one (no 1000 s added).
+    let t_end = doc["phases"]["descent"]["t_end"].as_f64().expect("t_end");
+    assert!((0.9..1.0).contains(&t_end), "{t_end}");
+    let objective = doc["objective"].as_f64().expect("finite objective");
+    assert!((objective - t_end).abs() < 1e-12, "{objective} {t_end}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_output_without_a_value_is_flagged_with_its_source_line() {
+    let dir = scratch("output-nan");
+    let d = dir.to_str().expect("UTF-8");
+    let file = "tests/failures/output_nan.ocp";
+    let (code, stdout, stderr) = ocp(&["solve", file, "--out", d]);
+    // The solve itself converged: the output is a report of the solution, not part of it.
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let line = line_of(file, "output drop_margin");
+    assert!(
+        stderr.contains(
+            "warning[W1130]: output `drop_margin` has no value at the solution: sqrt of a \
+             negative number"
+        ),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(&format!("output_nan.ocp:{line}:")),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains(&format!(
+            "warning: output `drop_margin` has no value (line {line}): sqrt of a negative number"
+        )),
+        "{stdout}"
+    );
+    let doc = read_json(&dir.join("solution.json"));
+    assert_eq!(doc["status"], "converged");
+    assert!(doc["outputs"]["drop_margin"].is_null());
+    let errors = doc["output_errors"].as_array().expect("output_errors");
+    assert_eq!(errors.len(), 1);
+    assert_eq!(errors[0]["name"], "drop_margin");
+    assert_eq!(errors[0]["line"], line);
+    assert_eq!(errors[0]["expression"], "sqrt(1 - descent.end.y / 1 [m])");
+    assert!(errors[0]["message"]
+        .as_str()
+        .is_some_and(|m| m.starts_with("sqrt of a negative number")));
+    assert_eq!(
+        doc["non_finite"]["listed"][0]["path"],
+        "outputs.drop_margin"
+    );
+    assert_point_written(&doc);
+    // The brachistochrone to (2 m, 2 m): the point is the converged one.
+    let y_end = doc["phases"]["descent"]["nodes"]["states"]["y"][40].as_f64();
+    assert!(y_end.is_some_and(|y| (y - 2.0).abs() < 1e-8), "{y_end:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_point_that_cannot_be_differentiated_names_the_operation_and_line() {
+    let dir = scratch("not-differentiable");
+    let d = dir.to_str().expect("UTF-8");
+    let file = "tests/failures/not_differentiable.ocp";
+    let (code, stdout, stderr) = ocp(&["solve", file, "--out", d]);
+    assert_eq!(code, 3, "{stdout}{stderr}");
+    let doc = read_json(&dir.join("solution.json"));
+    assert_eq!(doc["status"], "evaluation_error");
+    let line = line_of(file, "sqrt(descent.start.x");
+    assert_eq!(
+        doc["message"],
+        format!(
+            "evaluation error: sqrt is not differentiable at 0 (line {line}: \
+             `sqrt(descent.start.x / 1 [m])`)"
+        )
+    );
+    assert_eq!(doc["iterations"], 0);
+    assert_point_written(&doc);
+    // The point's own values are there (the functions evaluate; only a derivative fails).
+    assert_eq!(doc["objective"].as_f64(), Some(1.0));
+    assert_eq!(doc["non_finite"]["count"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Starts `ocp solve --json --out DIR` on the interrupt mission and waits for the first

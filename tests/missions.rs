@@ -60,8 +60,8 @@ fn run(path: &Path) -> String {
         );
     }
     let _ = writeln!(text, "objective: {}", rounded(outcome.objective));
-    for (name, value, unit) in &outcome.outputs {
-        let _ = writeln!(text, "output {name} = {} {unit}", rounded(*value));
+    for o in &outcome.outputs {
+        let _ = writeln!(text, "output {} = {} {}", o.name, rounded(o.value), o.unit);
     }
     let _ = writeln!(text, "verification passed: {}", outcome.verification.passed);
     let source = std::fs::read_to_string(path).expect("the mission reads");

@@ -218,6 +218,7 @@ fn sample() -> Solution {
                 unit: "deg".into(),
             },
         ],
+        output_errors: Vec::new(),
         constraints: vec![
             perigee,
             splash,
@@ -351,6 +352,40 @@ fn non_finite_numbers_are_null_and_listed() {
     let summary = summary_text(&solution);
     assert!(
         summary.contains("warning: 3 numbers are not finite (objective = NaN"),
+        "{summary}"
+    );
+}
+
+#[test]
+fn an_output_without_a_value_is_listed_with_its_reason_and_reads_back() {
+    let mut solution = sample();
+    solution.outputs[1].value = f64::NAN;
+    solution.output_errors = vec![ocp::report::OutputError {
+        name: "splash_lon_deg".into(),
+        message: "log of zero".into(),
+        line: Some(12),
+        expression: "log(x)".into(),
+    }];
+    let text = solution_json(&solution);
+    let doc = parse(&text);
+    assert!(doc["outputs"]["splash_lon_deg"].is_null());
+    assert_eq!(doc["output_errors"][0]["name"], "splash_lon_deg");
+    assert_eq!(doc["output_errors"][0]["message"], "log of zero");
+    assert_eq!(doc["output_errors"][0]["line"], 12);
+    assert_eq!(doc["output_errors"][0]["expression"], "log(x)");
+    let back = solution_from_json(&text).expect("reads back");
+    assert_eq!(back.output_errors, solution.output_errors);
+    // A document without the field (an older ocp) reads with none.
+    let mut old: serde_json::Value = parse(&text);
+    old.as_object_mut().expect("object").remove("output_errors");
+    let back = solution_from_json(&old.to_string()).expect("reads back");
+    assert!(back.output_errors.is_empty());
+    // The summary says which output and why.
+    let summary = ocp::report::summary_text(&solution);
+    assert!(
+        summary.contains(
+            "warning: output `splash_lon_deg` has no value (line 12): log of zero in `log(x)`"
+        ),
         "{summary}"
     );
 }

@@ -545,7 +545,7 @@ fn flyback_solves_and_its_solution_obeys_the_physics() {
     let outputs: Vec<(&str, f64)> = outcome
         .outputs
         .iter()
-        .map(|(n, v, _)| (n.as_str(), *v))
+        .map(|o| (o.name.as_str(), o.value))
         .collect();
     close(
         "output landing_km",

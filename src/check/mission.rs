@@ -32,6 +32,7 @@ const SETTINGS: &[(&str, SettingKind)] = &[
     ("sqp.scaling", SettingKind::Bool),
     ("sqp.elastic_penalty", SettingKind::Number),
     ("sqp.print_level", SettingKind::Integer),
+    ("sqp.qp_max_iterations", SettingKind::Integer),
     ("integrator.method", SettingKind::Choice(&["dopri5", "rk4"])),
     ("integrator.rtol", SettingKind::Number),
     ("integrator.atol", SettingKind::Number),

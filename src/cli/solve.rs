@@ -18,7 +18,7 @@ use crate::ir::{self, Program};
 use crate::nlp::Nlp;
 use crate::report::{
     self, solution::status, ConstraintReport, ControlKnots, NamedValue, NodeSeries, NodeValues,
-    PhaseSolution, Series, Solution, StepSummary, Verification, Violation,
+    OutputError, PhaseSolution, Series, Solution, StepSummary, Verification, Violation,
 };
 use crate::solve::{self, MissionOutcome, SolveConfig, WarmValues};
 use crate::transcribe::shooting::TrajectoryPoint;
@@ -137,6 +137,10 @@ pub fn run_solve(args: SolveArgs) -> i32 {
             return EXIT_ERRORS;
         }
     };
+    let warnings = output_warnings(&outcome);
+    if !warnings.is_empty() {
+        render(&sources, &warnings);
+    }
     let solution = solution_of(&program, &sources, &args.file, &mut outcome);
     if args.json {
         println!("{}", report::solution_json(&solution));
@@ -165,6 +169,48 @@ pub fn run_solve(args: SolveArgs) -> i32 {
     } else {
         EXIT_NOT_CONVERGED
     }
+}
+
+/// The status sentence; an evaluation error also says where (line and expression).
+fn status_message(status: &crate::sqp::SqpStatus, sources: &SourceMap) -> String {
+    let text = status.to_string();
+    let crate::sqp::SqpStatus::EvaluationError(e) = status else {
+        return text;
+    };
+    match e.span.and_then(|s| Some((s, sources.line_col(s)?))) {
+        Some((span, (line, _))) => {
+            let expression = sources
+                .snippet(span)
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ");
+            format!("{text} (line {line}: `{expression}`)")
+        }
+        None => text,
+    }
+}
+
+/// W1130 for every output without a value at the solution (the failing operation underlined).
+fn output_warnings(outcome: &MissionOutcome) -> Vec<diag::Diagnostic> {
+    outcome
+        .outputs
+        .iter()
+        .filter_map(|o| {
+            let e = o.error.as_ref()?;
+            let d = diag::Diagnostic::warning(
+                "W1130",
+                format!(
+                    "output `{}` has no value at the solution: {}",
+                    o.name, e.message
+                ),
+            )
+            .with_note("the solution itself is not affected; the output is written as null");
+            Some(match e.span {
+                Some(s) => d.with_primary(s, "evaluated at the solution"),
+                None => d,
+            })
+        })
+        .collect()
 }
 
 /// The most violated rows by label, for a solve that did not converge.
@@ -418,7 +464,7 @@ fn solution_of(
     Solution {
         mission: file.display().to_string(),
         status: status::from_sqp(&outcome.result.status).to_string(),
-        message: outcome.result.status.to_string(),
+        message: status_message(&outcome.result.status, sources),
         objective: outcome.objective,
         objective_unit,
         sense: match program.objective.as_ref().map(|o| o.sense) {
@@ -433,7 +479,7 @@ fn solution_of(
             .map(|s| StepSummary {
                 name: s.name.clone(),
                 status: status::from_sqp(&s.status).to_string(),
-                message: s.status.to_string(),
+                message: status_message(&s.status, sources),
                 iterations: s.iterations,
                 objective: s.objective,
             })
@@ -452,10 +498,32 @@ fn solution_of(
         outputs: outcome
             .outputs
             .iter()
-            .map(|(n, v, u)| NamedValue {
-                name: n.clone(),
-                value: *v,
-                unit: u.clone(),
+            .map(|o| NamedValue {
+                name: o.name.clone(),
+                value: o.value,
+                unit: o.unit.clone(),
+            })
+            .collect(),
+        output_errors: outcome
+            .outputs
+            .iter()
+            .filter_map(|o| {
+                let e = o.error.as_ref()?;
+                Some(OutputError {
+                    name: o.name.clone(),
+                    message: e.message.clone(),
+                    line: e
+                        .span
+                        .and_then(|s| sources.line_col(s))
+                        .map(|(line, _)| line),
+                    expression: e.span.map_or(String::new(), |s| {
+                        sources
+                            .snippet(s)
+                            .split_whitespace()
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    }),
+                })
             })
             .collect(),
         constraints,

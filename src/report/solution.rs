@@ -67,8 +67,8 @@ pub mod status {
             SqpStatus::IterationLimit => MAX_ITERATIONS,
             SqpStatus::TimeLimit => TIME_LIMIT,
             SqpStatus::Interrupted => INTERRUPTED,
-            SqpStatus::LineSearchFailure => LINE_SEARCH_FAILURE,
-            SqpStatus::QpFailure(_) => QP_FAILURE,
+            SqpStatus::LineSearchFailure { .. } => LINE_SEARCH_FAILURE,
+            SqpStatus::QpFailure { .. } => QP_FAILURE,
             SqpStatus::EvaluationError(_) => EVALUATION_ERROR,
             SqpStatus::InvalidProblem(_) => INVALID_PROBLEM,
         }
@@ -101,6 +101,9 @@ pub struct Solution {
     pub parameters: Vec<NamedValue>,
     /// Declared outputs: value in the output's declared unit, `unit` as written (`kg`, `deg`).
     pub outputs: Vec<NamedValue>,
+    /// The outputs that could not be evaluated at the solution (their value is NaN, written as
+    /// `null`): why, and where in the source.
+    pub output_errors: Vec<OutputError>,
     /// Constraint values, bounds and multipliers at the solution.
     pub constraints: Vec<ConstraintReport>,
     /// The independent check of the solution (dense re-integration and constraint evaluation).
@@ -119,6 +122,21 @@ pub struct StepSummary {
     /// The objective as written at the end of the step.
     #[serde(with = "number")]
     pub objective: f64,
+}
+
+/// An output without a value at the solution: the failing operation and its source.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct OutputError {
+    /// The output's name.
+    pub name: String,
+    /// What failed, e.g. `sqrt of a negative number (-1)`.
+    pub message: String,
+    /// Source line (1-based) of the failing expression, when known.
+    #[serde(default)]
+    pub line: Option<usize>,
+    /// The failing expression's source text (whitespace collapsed), or empty.
+    #[serde(default)]
+    pub expression: String,
 }
 
 /// A name, a value and its unit: parameters (SI) and outputs (declared unit).
@@ -533,7 +551,7 @@ impl Solution {
 impl Serialize for Solution {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let non_finite = self.non_finite_numbers();
-        let mut doc = serializer.serialize_struct("Solution", 18)?;
+        let mut doc = serializer.serialize_struct("Solution", 19)?;
         doc.serialize_field("format_version", &SOLUTION_FORMAT_VERSION)?;
         doc.serialize_field("mission", &self.mission)?;
         doc.serialize_field("status", &self.status)?;
@@ -548,6 +566,7 @@ impl Serialize for Solution {
         doc.serialize_field("parameter_units", &UnitsByName(&self.parameters))?;
         doc.serialize_field("outputs", &ValuesByName(&self.outputs))?;
         doc.serialize_field("output_units", &UnitsByName(&self.outputs))?;
+        doc.serialize_field("output_errors", &self.output_errors)?;
         doc.serialize_field("constraints", &self.constraints)?;
         doc.serialize_field("verification", &self.verification)?;
         doc.serialize_field("non_finite", &NonFiniteList(&non_finite))?;
@@ -583,6 +602,8 @@ struct SolutionWire {
     #[serde(default)]
     output_units: OrderedMap<String>,
     #[serde(default)]
+    output_errors: Vec<OutputError>,
+    #[serde(default)]
     constraints: Vec<ConstraintReport>,
     verification: Verification,
 }
@@ -616,6 +637,7 @@ impl From<SolutionWire> for Solution {
             phases: wire.phases,
             parameters: join(wire.parameters, wire.parameter_units),
             outputs: join(wire.outputs, wire.output_units),
+            output_errors: wire.output_errors,
             constraints: wire.constraints,
             verification: wire.verification,
         }

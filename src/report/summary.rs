@@ -24,6 +24,7 @@ pub fn summary_text(solution: &Solution) -> String {
     constraints(&mut out, solution);
     named_values(&mut out, "parameters", &solution.parameters);
     named_values(&mut out, "outputs", &solution.outputs);
+    output_errors(&mut out, solution);
     out.push('\n');
     verification(&mut out, solution);
     non_finite(&mut out, solution);
@@ -439,6 +440,23 @@ fn named_values(out: &mut String, title: &str, values: &[NamedValue]) {
         ]);
     }
     table.render(out, "  ");
+}
+
+/// One line per output without a value: why, and where.
+fn output_errors(out: &mut String, solution: &Solution) {
+    for e in &solution.output_errors {
+        let line = e.line.map_or(String::new(), |l| format!(" (line {l})"));
+        let expression = if e.expression.is_empty() {
+            String::new()
+        } else {
+            format!(" in `{}`", e.expression)
+        };
+        let _ = writeln!(
+            out,
+            "  warning: output `{}` has no value{line}: {}{expression}",
+            e.name, e.message
+        );
+    }
 }
 
 fn verification(out: &mut String, solution: &Solution) {

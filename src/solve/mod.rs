@@ -18,7 +18,7 @@ use crate::builtins::BuiltinLibrary;
 use crate::diag::Diagnostic;
 use crate::ir::{Program, Sense};
 use crate::lower::{self, MissionItem};
-use crate::nlp::Nlp;
+use crate::nlp::{EvalError, Nlp};
 use crate::sqp::{self, SqpResult, SqpStatus, StartPoint};
 use crate::transcribe::{
     self, assemble::mission_input_affine, IntegratorChoice, Shooting, TranscribeOptions,
@@ -44,11 +44,23 @@ pub struct MissionOutcome {
     pub objective: f64,
     /// +1 minimise, -1 maximise (the NLP minimises `sign * cost`).
     pub sign: f64,
-    /// (name, value in the declared unit, unit text).
-    pub outputs: Vec<(String, f64, String)>,
+    /// The mission's outputs at the solution.
+    pub outputs: Vec<OutputValue>,
     pub verification: VerifyReport,
     /// Total SQP iterations over all steps.
     pub iterations: usize,
+}
+
+/// One `output` of the mission at the solution.
+#[derive(Clone, Debug)]
+pub struct OutputValue {
+    pub name: String,
+    /// In the declared unit; NaN when `error` is set.
+    pub value: f64,
+    /// The declared unit text.
+    pub unit: String,
+    /// Why the output has no value (the failing operation, with its span).
+    pub error: Option<EvalError>,
 }
 
 /// A starting point for the first step: values by variable label (phase, node, name).
@@ -203,14 +215,15 @@ pub fn solve_mission(
     })
 }
 
-/// The mission's `output` values at `x`, in their declared units (NaN where one cannot be
-/// evaluated).
+/// The mission's `output` values at `x`, in their declared units. An output that cannot be
+/// evaluated (NaN, a domain error) is NaN with the error kept, so that the report can say why
+/// and where; the others are unaffected.
 pub fn evaluate_outputs(
     program: &Program,
     library: &BuiltinLibrary,
     shooting: &Shooting,
     x: &[f64],
-) -> Result<Vec<(String, f64, String)>, Diagnostic> {
+) -> Result<Vec<OutputValue>, Diagnostic> {
     if program.outputs.is_empty() {
         return Ok(Vec::new());
     }
@@ -234,6 +247,7 @@ pub fn evaluate_outputs(
     }
     let mut ws = crate::tape::TapeWorkspace::new(&tape.tape);
     let mut values = vec![f64::NAN; tape.tape.n_outputs()];
+    let mut errors: Vec<Option<EvalError>> = vec![None; values.len()];
     if tape.tape.eval(&mut ws, &inputs, &mut values).is_err() {
         // One failing output must not hide the others: evaluate them one by one.
         for (k, item) in items.iter().enumerate() {
@@ -250,14 +264,36 @@ pub fn evaluate_outputs(
             let mut v = [f64::NAN];
             values[k] = match single.tape.eval(&mut w, &ins, &mut v) {
                 Ok(()) => v[0],
-                Err(_) => f64::NAN,
+                Err(e) => {
+                    errors[k] = Some(EvalError {
+                        message: e.message,
+                        span: e.span.or(Some(program.outputs[k].span)),
+                    });
+                    f64::NAN
+                }
             };
         }
     }
     Ok(program
         .outputs
         .iter()
-        .zip(values)
-        .map(|(o, v)| (o.name.clone(), v / o.si_factor, o.unit_text.clone()))
+        .zip(values.into_iter().zip(errors))
+        .map(|(o, (v, error))| {
+            let value = v / o.si_factor;
+            // The tape reports every non-finite result; the division by the unit's factor
+            // can still overflow.
+            let error = error.or_else(|| {
+                (!value.is_finite()).then(|| EvalError {
+                    message: format!("the value is {value}"),
+                    span: Some(o.span),
+                })
+            });
+            OutputValue {
+                name: o.name.clone(),
+                value: if error.is_some() { f64::NAN } else { value },
+                unit: o.unit_text.clone(),
+                error,
+            }
+        })
         .collect())
 }

@@ -72,7 +72,7 @@ pub enum SettingsError {
 }
 
 /// The keys `SqpSettings::set` accepts (the `sqp.` entries of the shared key list).
-pub const SQP_KEYS: [&str; 9] = [
+pub const SQP_KEYS: [&str; 10] = [
     "sqp.tolerance",
     "sqp.feasibility_tolerance",
     "sqp.complementarity_tolerance",
@@ -82,6 +82,7 @@ pub const SQP_KEYS: [&str; 9] = [
     "sqp.scaling",
     "sqp.elastic_penalty",
     "sqp.print_level",
+    "sqp.qp_max_iterations",
 ];
 
 /// Settings of the SQP solver. All tolerances apply to the scaled problem.
@@ -137,7 +138,8 @@ pub struct SqpSettings {
     /// Eigenvalues of a Hessian block below `hessian_min_eigenvalue x max(1, largest
     /// eigenvalue)` are raised to that value before the QP. Default 1e-8.
     pub hessian_min_eigenvalue: f64,
-    /// Iterations of Clarabel per QP. Default 200.
+    /// Interior-point iterations of Clarabel per QP (its `max_iter`); a QP that needs more
+    /// ends with Clarabel's `MaxIterations`. Key `sqp.qp_max_iterations`; default 200.
     pub qp_max_iterations: u32,
     /// Clarabel's gap and feasibility tolerances (tol_gap_abs, tol_gap_rel, tol_feas) near
     /// the solution: the tightest tolerance of the inexact QP solves. Default 1e-10.
@@ -277,7 +279,7 @@ impl SqpSettings {
         }
         if self.qp_max_iterations == 0 {
             return Err(SettingsError::OutOfRange {
-                key: "qp_max_iterations".into(),
+                key: "sqp.qp_max_iterations".into(),
                 message: "must be at least 1".into(),
             });
         }
@@ -370,6 +372,10 @@ impl SqpSettings {
                 let v = integer(key, &value)?;
                 next.print_level = u8::try_from(v).unwrap_or(u8::MAX);
             }
+            // `integer` bounds the value by u32::MAX.
+            "sqp.qp_max_iterations" => {
+                next.qp_max_iterations = u32::try_from(integer(key, &value)?).unwrap_or(u32::MAX)
+            }
             _ => return Err(SettingsError::UnknownKey(key.to_string())),
         }
         next.validate()?;
@@ -417,6 +423,13 @@ mod tests {
             .unwrap();
         s.set("sqp.complementarity_tolerance", SettingValue::Number(1e-7))
             .unwrap();
+        s.set("sqp.qp_max_iterations", SettingValue::Number(7.0))
+            .unwrap();
+        assert_eq!(s.qp_max_iterations, 7);
+        assert!(matches!(
+            s.set("sqp.qp_max_iterations", SettingValue::Number(0.0)),
+            Err(SettingsError::OutOfRange { .. })
+        ));
         assert_eq!(s.tolerance, 1e-8);
         assert_eq!(s.max_iterations, 300);
         assert_eq!(s.time_limit, 120.0);

@@ -293,7 +293,10 @@ enum StepOutcome {
     Step(Step),
     /// The linearisation is inconsistent and no step reduces the violation.
     Infeasible,
-    Failure(SqpStatus),
+    /// The wall-time limit ran out inside a QP.
+    TimeLimit,
+    /// Clarabel failed on the normal QP and its elastic retry, with this status.
+    QpFailed(SolverStatus),
 }
 
 /// Solves one SQP iteration's solver state.
@@ -359,8 +362,16 @@ pub fn solve_from(
     let mut grad = vec![0.0; n];
     let mut jac = vec![0.0; nnz];
     if let Err(e) = problem.eval_derivatives(&x0, &mut grad, &mut jac) {
+        // The starting point is the result: with its values when they can be evaluated.
         let mut r = empty_result(SqpStatus::EvaluationError(e), n, m, started);
         r.derivative_evaluations = 1;
+        let mut g0 = vec![0.0; m];
+        if let Ok(f0) = problem.eval_functions(&x0, &mut g0) {
+            r.objective = f0;
+            r.constraint_values = g0;
+        }
+        r.function_evaluations = 1;
+        r.x = x0;
         return r;
     }
     let scaling = if settings.scaling {
@@ -576,8 +587,9 @@ pub fn solve_from(
         let step = match outcome {
             StepOutcome::Step(s) => s,
             StepOutcome::Infeasible => break SqpStatus::LocallyInfeasible,
-            StepOutcome::Failure(status) => {
-                if !just_reset && matches!(status, SqpStatus::QpFailure(_)) {
+            StepOutcome::TimeLimit => break SqpStatus::TimeLimit,
+            StepOutcome::QpFailed(status) => {
+                if !just_reset {
                     let r = hessian.reset_all();
                     log.detail(&format!("QP failed: {r} Hessian blocks reset, QP repeated"));
                     just_reset = true;
@@ -587,10 +599,10 @@ pub fn solve_from(
                     };
                     continue;
                 }
-                if acceptable_now && !matches!(status, SqpStatus::TimeLimit) {
+                if acceptable_now {
                     break SqpStatus::Acceptable;
                 }
-                break status;
+                break SqpStatus::QpFailure { status, iteration };
             }
         };
         if step.elastic {
@@ -653,7 +665,7 @@ pub fn solve_from(
                 };
                 continue;
             }
-            break SqpStatus::LineSearchFailure;
+            break SqpStatus::LineSearchFailure { iteration };
         }
         row_violations(
             &state.g,
@@ -706,7 +718,7 @@ pub fn solve_from(
             {
                 break SqpStatus::LocallyInfeasible;
             }
-            break SqpStatus::LineSearchFailure;
+            break SqpStatus::LineSearchFailure { iteration };
         };
         just_reset = false;
         if accepted.second_order {
@@ -811,7 +823,7 @@ pub fn solve_from(
     let measures = measure(&state, &kkt_bounds, &mut work);
     if settings.print_level >= 1 {
         log.note(&format!(
-            "SQP finished: {status} after {iteration} iterations"
+            "SQP finished after {iteration} iterations: {status}"
         ));
     }
     build_result(
@@ -936,7 +948,7 @@ fn unscaled_infeasibilities(
 /// Stage 3: the QP decisions. Normal QP first; Clarabel's statuses map to:
 /// Solved / AlmostSolved -> step; PrimalInfeasible (or almost) -> elastic QP (with the
 /// local-infeasibility test); MaxTime -> TimeLimit; other failures -> the inexact step if its
-/// residuals are small, else the elastic QP, else QpFailure(status).
+/// residuals are small, else the elastic QP, else QpFailed(status).
 #[allow(clippy::too_many_arguments)]
 fn compute_step(
     qps: &mut Qps,
@@ -977,7 +989,7 @@ fn compute_step(
         });
     }
     if sol.status == SolverStatus::MaxTime {
-        return StepOutcome::Failure(SqpStatus::TimeLimit);
+        return StepOutcome::TimeLimit;
     }
     log.detail(&format!(
         "QP {:?}: elastic mode (weight {:.1e})",
@@ -997,14 +1009,14 @@ fn compute_step(
         iterations += sol.iterations;
         if !(usable(sol.status) || usable_inexact(&sol)) {
             if sol.status == SolverStatus::MaxTime {
-                return StepOutcome::Failure(SqpStatus::TimeLimit);
+                return StepOutcome::TimeLimit;
             }
             if best.is_none() {
-                return StepOutcome::Failure(SqpStatus::QpFailure(if infeasible(normal_status) {
+                return StepOutcome::QpFailed(if infeasible(normal_status) {
                     sol.status
                 } else {
                     normal_status
-                }));
+                });
             }
             break;
         }
@@ -1017,7 +1029,7 @@ fn compute_step(
         log.detail(&format!("elastic weight raised to {:.1e}", elastic_weight));
     }
     let Some(sol) = best else {
-        return StepOutcome::Failure(SqpStatus::QpFailure(normal_status));
+        return StepOutcome::QpFailed(normal_status);
     };
 
     // Local infeasibility: a pure feasibility QP (identity Hessian, unit slack weight, no

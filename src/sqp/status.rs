@@ -25,11 +25,17 @@ pub enum SqpStatus {
     /// A stop was requested (`stop::request`, Ctrl-C in `ocp solve`); the solve ended at an
     /// iteration boundary, so the point is the last accepted iterate.
     Interrupted,
-    /// No step length down to `min_step_length` decreased the merit function, even after a
-    /// Hessian reset.
-    LineSearchFailure,
-    /// Clarabel failed on a QP subproblem even after a Hessian reset (its status is kept).
-    QpFailure(SolverStatus),
+    /// No step length down to `min_step_length` decreased the merit function (or the QP step
+    /// was zero while the KKT test failed), even after a Hessian reset, at SQP iteration
+    /// `iteration` (the point is the iterate of that iteration).
+    LineSearchFailure { iteration: usize },
+    /// Clarabel failed on the QP subproblem of SQP iteration `iteration`: the normal QP and
+    /// its elastic retry, also after a Hessian reset. `status` is Clarabel's status of the
+    /// normal QP (of the elastic QP when the normal one was infeasible).
+    QpFailure {
+        status: SolverStatus,
+        iteration: usize,
+    },
     /// The objective, constraints or derivatives could not be evaluated at an accepted point
     /// (or at the starting point).
     EvaluationError(EvalError),
@@ -56,8 +62,16 @@ impl fmt::Display for SqpStatus {
             SqpStatus::Interrupted => {
                 f.write_str("interrupted (stopped after the current iteration)")
             }
-            SqpStatus::LineSearchFailure => f.write_str("line search failure"),
-            SqpStatus::QpFailure(s) => write!(f, "QP failure (Clarabel status {s:?})"),
+            SqpStatus::LineSearchFailure { iteration } => write!(
+                f,
+                "line search failure at iteration {iteration}: no step length decreased the \
+                 merit function, even after a Hessian reset"
+            ),
+            SqpStatus::QpFailure { status, iteration } => write!(
+                f,
+                "QP failure at iteration {iteration}: Clarabel status {status:?} (the QP and \
+                 its elastic retry, even after a Hessian reset)"
+            ),
             SqpStatus::EvaluationError(e) => write!(f, "evaluation error: {e}"),
             SqpStatus::InvalidProblem(m) => write!(f, "invalid problem: {m}"),
         }

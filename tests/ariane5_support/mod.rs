@@ -47,11 +47,11 @@ pub fn compile_summary(path: &Path) -> String {
     ocp::cli::compile_summary(&program, &nlp)
 }
 
-pub fn output(outputs: &[(String, f64, String)], name: &str) -> f64 {
+pub fn output(outputs: &[ocp::solve::OutputValue], name: &str) -> f64 {
     outputs
         .iter()
-        .find(|(n, _, _)| n == name)
-        .map(|(_, v, _)| *v)
+        .find(|o| o.name == name)
+        .map(|o| o.value)
         .unwrap_or_else(|| panic!("output `{name}` missing"))
 }
 
