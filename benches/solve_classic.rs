@@ -61,6 +61,12 @@ fn main() {
             .open(&p)
             .expect("OCP_BENCH_JSON names a writable file")
     });
+    // Settings applied over each mission's own, as `--set` does: `key=value` items separated
+    // by spaces (e.g. `OCP_BENCH_SET="sqp.hessian=exact"`).
+    let overrides = std::env::var("OCP_BENCH_SET").unwrap_or_default();
+    if !overrides.is_empty() {
+        println!("settings: {overrides}");
+    }
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average (1, 5, 15 min): {}", load.trim());
     println!();
@@ -87,7 +93,12 @@ fn main() {
                     break;
                 }
             };
-            let config = SolveConfig::from_program(&program).expect("valid settings");
+            let mut config = SolveConfig::from_program(&program).expect("valid settings");
+            for item in overrides.split_whitespace() {
+                config
+                    .set_from_text(&program, item)
+                    .expect("OCP_BENCH_SET holds valid key=value settings");
+            }
             let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink());
             cpus.push(thread_cpu_time() - cpu_start);
             walls.push(start.elapsed().as_secs_f64());

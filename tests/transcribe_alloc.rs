@@ -1,6 +1,6 @@
 //! Evaluating the shooting NLP allocates nothing once it is built: a counting global
 //! allocator (per thread, so that the test harness's other threads do not count) around
-//! `eval_functions` and `eval_derivatives` of missions with path constraints, quadratures,
+//! `eval_functions`, `eval_derivatives` and `eval_hessian` of missions with path constraints, quadratures,
 //! several phases and links, with free and with frozen step sequences.
 
 mod transcribe_support;
@@ -52,6 +52,8 @@ fn evaluations_do_not_allocate() {
         let mut g = vec![0.0; nlp.n_cons()];
         let mut grad = vec![0.0; nlp.n_vars()];
         let mut jac = vec![0.0; nlp.jacobian_pattern().nnz()];
+        let mut hess = vec![0.0; nlp.hessian_pattern().map_or(0, |p| p.nnz())];
+        let lambda: Vec<f64> = (0..nlp.n_cons()).map(|i| (i as f64).sin()).collect();
         for frozen in [false, true] {
             if frozen {
                 nlp.freeze_steps(&x).expect("the guess evaluates");
@@ -60,6 +62,9 @@ fn evaluations_do_not_allocate() {
             nlp.eval_functions(&x, &mut g).expect("the guess evaluates");
             nlp.eval_derivatives(&x, &mut grad, &mut jac)
                 .expect("derivatives at the guess");
+            // The first Hessian sizes the second-order pass's stage records.
+            nlp.eval_hessian(&x, 1.0, &lambda, &mut hess)
+                .expect("the Hessian at the guess");
             let values = allocations_of(|| {
                 nlp.eval_functions(&x, &mut g).expect("the guess evaluates");
             });
@@ -67,7 +72,12 @@ fn evaluations_do_not_allocate() {
                 nlp.eval_derivatives(&x, &mut grad, &mut jac)
                     .expect("derivatives at the guess");
             });
-            eprintln!("{path} frozen={frozen}: {values} and {derivatives} allocations");
+            let hessian = allocations_of(|| {
+                nlp.eval_hessian(&x, 1.0, &lambda, &mut hess)
+                    .expect("the Hessian at the guess");
+            });
+            eprintln!("{path} frozen={frozen}: {values}, {derivatives} and {hessian} allocations");
+            assert_eq!(hessian, 0, "{path} frozen={frozen}: eval_hessian allocates");
             assert_eq!(
                 values, 0,
                 "{path} frozen={frozen}: eval_functions allocates"

@@ -53,4 +53,21 @@ pub trait OdeRhs {
         jx: &mut [f64],
         jp: &mut [f64],
     ) -> Result<(), RhsError>;
+
+    /// Second derivatives for the exact Hessian of a shooting NLP (`SecondOrder`): the dense
+    /// Hessian of `Σ_i weights[i] f_i(t, x, p)` with respect to `y = (x, p)`, `(n + np)²`
+    /// entries, column-major (`hessian[a + b * (n + np)] = ∂²/∂y_a∂y_b`, both triangles).
+    /// The default has none and returns an error.
+    fn rhs_hessian(
+        &mut self,
+        _t: f64,
+        _x: &[f64],
+        _p: &[f64],
+        _weights: &[f64],
+        _hessian: &mut [f64],
+    ) -> Result<(), RhsError> {
+        Err(RhsError::new(
+            "this right-hand side provides no second derivatives",
+        ))
+    }
 }

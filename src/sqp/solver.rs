@@ -508,6 +508,7 @@ pub fn solve_from(
     let mut work = vec![0.0; n];
     let mut hessian_upper = Vec::with_capacity(qps.normal.p_nnz());
     let mut hessian_values = vec![0.0; hessian_pattern.as_ref().map_or(0, |p| p.nnz())];
+    let mut hessian_lambda = state.lambda.clone();
 
     // Penalty weights of the merit, one per row (merit.rs); `penalty` is the largest, for the
     // log and the result.
@@ -559,7 +560,7 @@ pub fn solve_from(
 
         // Stage 2: the Hessian for this QP.
         if let Some(hp) = &hessian_pattern {
-            match problem.eval_hessian(&state.x, &state.lambda, hp, &mut hessian_values) {
+            match problem.eval_hessian(&state.x, &hessian_lambda, hp, &mut hessian_values) {
                 Ok(()) => hessian.set_exact(hp, &hessian_values),
                 Err(e) => break SqpStatus::EvaluationError(e),
             }
@@ -760,6 +761,11 @@ pub fn solve_from(
             y[j] -= grad_lagrangian_old[j];
         }
         let summary = hessian.update(&s, &y);
+        // The exact Hessian is evaluated at the last QP's multipliers in full: the damped
+        // `lambda` moves only by the step length, and on a short step it would keep the
+        // curvature of the starting multipliers (zero at a cold start: no curvature at all in
+        // rows such as an integral's tie row, where a Lagrange cost's second derivatives are).
+        hessian_lambda.copy_from_slice(&step.lambda);
         state = State {
             x: accepted.x,
             f: accepted.f,

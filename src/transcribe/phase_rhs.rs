@@ -56,6 +56,11 @@ pub struct PhaseRhs {
     inputs: Vec<f64>,
     outputs: Vec<f64>,
     jacobian: Vec<f64>,
+    /// Second order: the gradient and Hessian of `wᵀ f` over the tape's inputs.
+    gradient: Vec<f64>,
+    tape_hessian: Vec<f64>,
+    /// `Zᵀ gradient` over `y = (x, p)`.
+    y_gradient: Vec<f64>,
 }
 
 fn rhs_error(e: EvalError) -> RhsError {
@@ -96,6 +101,9 @@ impl PhaseRhs {
             inputs: vec![0.0; n_inputs],
             outputs: vec![0.0; n_out],
             jacobian: vec![0.0; n_out * n_inputs],
+            gradient: vec![0.0; n_inputs],
+            tape_hessian: vec![0.0; n_inputs * n_inputs],
+            y_gradient: vec![0.0; n_out + n_q + 2 + n_params],
             tape,
         })
     }
@@ -128,6 +136,29 @@ impl PhaseRhs {
         let first_param = 1 + self.n_model_states + self.n_controls;
         self.inputs[first_param..].copy_from_slice(&p[self.n_q + 2..]);
         duration
+    }
+
+    /// The columns of `y = (x, p)` (n states, then the ODE parameters) that tape input `z`
+    /// depends on, with their weights (at most two): `t = t0 + τ T`, states, control laws,
+    /// parameters.
+    fn input_terms(&self, z: usize, tau: f64, p: &[f64]) -> ([(usize, f64); 2], usize) {
+        let n = self.n_model_states + self.n_quadratures;
+        let nx = self.n_model_states;
+        let first_param = 1 + nx + self.n_controls;
+        if z == 0 {
+            ([(n + self.n_q, 1.0), (n + self.n_q + 1, tau)], 2)
+        } else if z < 1 + nx {
+            ([(z - 1, 1.0), (0, 0.0)], 1)
+        } else if z < first_param {
+            let (_, weights, count) = self.laws[z - 1 - nx].eval(tau, &p[..self.n_q]);
+            let mut out = [(0, 0.0); 2];
+            for (o, &(slot, w)) in out.iter_mut().zip(&weights[..count]) {
+                *o = (n + slot, w);
+            }
+            (out, count)
+        } else {
+            ([(n + self.n_q + 2 + (z - first_param), 1.0), (0, 0.0)], 1)
+        }
     }
 }
 
@@ -193,6 +224,58 @@ impl OdeRhs for PhaseRhs {
             for k in 0..self.n_params {
                 jp[i + (self.n_q + 2 + k) * n] = duration * row[first_param + k];
             }
+        }
+        Ok(())
+    }
+
+    /// `∇²_y (wᵀ T f(z(y)))` with `z = [t0 + τ T, x, u(τ, q), params]` linear in `y = (x, p)`:
+    /// `T Zᵀ H_f Z` plus the cross terms of `T` with `Zᵀ ∇(wᵀ f)`.
+    fn rhs_hessian(
+        &mut self,
+        tau: f64,
+        x: &[f64],
+        p: &[f64],
+        weights: &[f64],
+        hessian: &mut [f64],
+    ) -> Result<(), RhsError> {
+        let duration = self.fill_inputs(tau, x, p);
+        self.tape
+            .hessian(
+                &mut self.workspace,
+                &self.inputs,
+                weights,
+                &mut self.outputs,
+                &mut self.gradient,
+                &mut self.tape_hessian,
+            )
+            .map_err(rhs_error)?;
+        let n_in = self.inputs.len();
+        let m = self.y_gradient.len();
+        hessian.fill(0.0);
+        self.y_gradient.fill(0.0);
+        for z1 in 0..n_in {
+            let (terms1, c1) = self.input_terms(z1, tau, p);
+            for &(y1, w1) in &terms1[..c1] {
+                self.y_gradient[y1] += w1 * self.gradient[z1];
+            }
+            for z2 in 0..n_in {
+                let h = self.tape_hessian[z1 * n_in + z2];
+                if h == 0.0 {
+                    continue;
+                }
+                let (terms2, c2) = self.input_terms(z2, tau, p);
+                for &(y1, w1) in &terms1[..c1] {
+                    for &(y2, w2) in &terms2[..c2] {
+                        hessian[y1 + y2 * m] += duration * h * w1 * w2;
+                    }
+                }
+            }
+        }
+        let t_col = self.n_model_states + self.n_quadratures + self.n_q + 1;
+        for y in 0..m {
+            let g = self.y_gradient[y];
+            hessian[t_col + y * m] += g;
+            hessian[y + t_col * m] += g;
         }
         Ok(())
     }

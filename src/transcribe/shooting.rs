@@ -9,6 +9,9 @@
 //! Knows nothing of syntax or the checker; owns the integrators, tape workspaces and buffers.
 //! `freeze_steps` records the step sequences so later evaluations replay them (frozen steps:
 //! finite differences then differentiate the same discrete map the sensitivities do).
+//! The exact Lagrangian Hessian is in `shooting/hessian.rs`.
+
+mod hessian;
 
 use super::phase_rhs::PhaseRhs;
 use super::plan::{Group, Plan, Sub};
@@ -84,6 +87,7 @@ struct PhaseWork {
     point_values: Vec<f64>,
     point_jacobian: Vec<f64>,
     group: GroupBuffers,
+    hess: hessian::HessianWork,
 }
 
 /// What one evaluation of a group of the phase needs, sized at construction for the phase's
@@ -137,6 +141,10 @@ pub struct Shooting {
     derivative_rows: Vec<f64>,
     pattern: CscPattern,
     positions: Vec<usize>,
+    mission_hessian: hessian::MissionHessian,
+    /// Lower triangle of the exact Hessian and each emitted entry's position in it.
+    hessian_pattern: CscPattern,
+    hessian_positions: Vec<usize>,
     x0: Vec<f64>,
     frozen: Option<Vec<Vec<StepSequence>>>,
     recorded: Vec<Vec<StepSequence>>,
@@ -199,6 +207,8 @@ impl Shooting {
             )
             .map_err(|e| e.to_string())?;
             let output = integrator.new_output();
+            let hess =
+                hessian::HessianWork::new(&plan, plan_index, integrator.method(), rhs_params(&rhs));
             let (point_ws, n_out, n_in) = match &p.point_tape {
                 Some(t) => (Some(TapeWorkspace::new(t)), t.n_outputs(), t.n_inputs()),
                 None => (None, 0, 0),
@@ -212,6 +222,7 @@ impl Shooting {
                 point_values: vec![0.0; n_out],
                 point_jacobian: vec![0.0; n_out * n_in],
                 group: GroupBuffers::new(&plan, plan_index),
+                hess,
             });
         }
         let m = &plan.mission.tape;
@@ -232,6 +243,9 @@ impl Shooting {
             derivative_rows: vec![0.0; plan.rows.len()],
             pattern: CscPattern::default(),
             positions: Vec::new(),
+            mission_hessian: hessian::MissionHessian::new(m),
+            hessian_pattern: CscPattern::default(),
+            hessian_positions: Vec::new(),
             x0,
             frozen: None,
             recorded,
@@ -246,6 +260,15 @@ impl Shooting {
         shooting.positions = entries
             .iter()
             .map(|&(r, c)| shooting.pattern.find(r, c).unwrap_or(0))
+            .collect();
+        let mut entries = Vec::new();
+        shooting.emit_hessian_structure(&mut entries);
+        let n = shooting.plan.vars.len();
+        shooting.hessian_pattern = CscPattern::from_triplets(n, n, &entries);
+        // Every entry was just put into the pattern, so `find` succeeds.
+        shooting.hessian_positions = entries
+            .iter()
+            .map(|&(r, c)| shooting.hessian_pattern.find(r, c).unwrap_or(0))
             .collect();
         Ok(shooting)
     }
@@ -883,5 +906,30 @@ impl Nlp for Shooting {
 
     fn con_labels(&self) -> Vec<RowLabel> {
         self.plan.rows.labels.clone()
+    }
+
+    fn hessian_pattern(&self) -> Option<&CscPattern> {
+        Some(&self.hessian_pattern)
+    }
+
+    fn eval_hessian(
+        &mut self,
+        x: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        values.fill(0.0);
+        let positions = std::mem::take(&mut self.hessian_positions);
+        let result = {
+            let mut sink = Sink::Values {
+                values,
+                positions: &positions,
+                next: 0,
+            };
+            self.hessian_values(x, obj_factor, lambda, &mut sink)
+        };
+        self.hessian_positions = positions;
+        result
     }
 }

@@ -6,7 +6,7 @@
 #![allow(dead_code)]
 
 #[path = "../common_fd/mod.rs"]
-mod common_fd;
+pub mod common_fd;
 
 use common_fd::{check_columns, Tolerance};
 use ocp::builtins::BuiltinLibrary;
