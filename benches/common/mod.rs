@@ -116,7 +116,7 @@ fn child(stem: &str) {
         .collect();
     let headline = HEADLINES
         .iter()
-        .find_map(|h| outcome.outputs.iter().find(|(n, _, _)| n == h));
+        .find_map(|h| outcome.outputs.iter().find(|o| o.name == *h));
     let r = &outcome.result;
     let report = serde_json::json!({
         "mission": stem,
@@ -133,10 +133,10 @@ fn child(stem: &str) {
         "verified": outcome.verification.passed,
         "max_violation": outcome.verification.max_violation,
         "objective": outcome.objective,
-        "headline": headline.map_or("-", |h| h.0.as_str()),
-        "headline_value": headline.map_or(f64::NAN, |h| h.1),
+        "headline": headline.map_or("-", |h| h.name.as_str()),
+        "headline_value": headline.map_or(f64::NAN, |h| h.value),
         // Kept for the single-payload study's scripts (docs/performance.md).
-        "payload_kg": outcome.outputs.iter().find(|(n, _, _)| n == "payload_kg").map_or(f64::NAN, |o| o.1),
+        "payload_kg": outcome.outputs.iter().find(|o| o.name == "payload_kg").map_or(f64::NAN, |o| o.value),
     });
     println!("{report}");
 }
