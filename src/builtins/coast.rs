@@ -65,10 +65,21 @@ pub struct CoastSample {
     pub d_lon_lon: f64,
 }
 
-/// The interpolating B-spline of the field, ready to evaluate.
+/// The interpolating B-spline of the field. The prefilter (tens of ms at 0.25°) runs on the
+/// first evaluation, not at loading: every `ocp` command loads the field, most missions never
+/// call `coast_distance` (it was 45 % of a Bryson–Denham solve).
 #[derive(Clone, Debug)]
 pub struct CoastField {
     header: CoastFieldHeader,
+    /// The field's samples [m], row-major (south to north, then west to east), until the
+    /// spline is built from them.
+    samples_m: Vec<f64>,
+    spline: std::sync::OnceLock<Spline>,
+}
+
+/// The prefiltered coefficients and the grid constants of the evaluation.
+#[derive(Clone, Debug)]
+struct Spline {
     /// B-spline coefficients [m], padded: rows −1..=n_lat (ghost rows across the poles),
     /// columns −1..=n_lon + 1 (periodic), row-major. Stored as f32 (0.4 m resolution at the
     /// largest distances, far below the i16 sample unit) to halve the memory traffic; the
@@ -175,7 +186,7 @@ pub fn decode_field(bytes: &[u8]) -> Result<(CoastFieldHeader, Vec<i16>), CoastF
 }
 
 impl CoastField {
-    /// Parses a field file and prefilters it into B-spline coefficients (tens of ms at 0.25°).
+    /// Parses and validates a field file; the B-spline is built on the first evaluation.
     pub fn from_bytes(bytes: &[u8]) -> Result<CoastField, CoastFieldError> {
         let (header, samples) = decode_field(bytes)?;
         let samples_m = samples
@@ -185,7 +196,27 @@ impl CoastField {
         Ok(Self::from_samples(header, samples_m))
     }
 
-    fn from_samples(header: CoastFieldHeader, mut grid: Vec<f64>) -> CoastField {
+    fn from_samples(header: CoastFieldHeader, samples_m: Vec<f64>) -> CoastField {
+        CoastField {
+            header,
+            samples_m,
+            spline: std::sync::OnceLock::new(),
+        }
+    }
+
+    fn spline(&self) -> &Spline {
+        self.spline
+            .get_or_init(|| Spline::new(&self.header, self.samples_m.clone()))
+    }
+
+    /// The file's header.
+    pub fn header(&self) -> &CoastFieldHeader {
+        &self.header
+    }
+}
+
+impl Spline {
+    fn new(header: &CoastFieldHeader, mut grid: Vec<f64>) -> Spline {
         let (n_lat, n_lon) = (header.n_lat, header.n_lon);
         let half = n_lon / 2;
         // Meridian loops: column j up from the south pole to the north pole, then column
@@ -232,20 +263,16 @@ impl CoastField {
                     grid[source_row * n_lon + col] as f32;
             }
         }
-        CoastField {
-            header,
+        Spline {
             coefficients,
             padded_cols,
             rows_per_rad: (n_lat - 1) as f64 / std::f64::consts::PI,
             cols_per_rad: n_lon as f64 / (2.0 * std::f64::consts::PI),
         }
     }
+}
 
-    /// The file's header.
-    pub fn header(&self) -> &CoastFieldHeader {
-        &self.header
-    }
-
+impl CoastField {
     /// Signed distance [m] and its derivatives in (lat, lon) [rad] at geodetic latitude `lat`
     /// and any longitude `lon` [rad]. Non-finite inputs give non-finite outputs; the builtin
     /// wrapper rejects them first.
@@ -267,9 +294,10 @@ impl CoastField {
             lat_sign = -1.0;
         }
         // Longitude in turns from −180°, wrapped into [0, 1), then in columns.
+        let spline = self.spline();
         let turns = (lon + PI) * TURNS_PER_RAD;
         let x = (turns - turns.floor()) * self.header.n_lon as f64;
-        let y = (lat + FRAC_PI_2) * self.rows_per_rad;
+        let y = (lat + FRAC_PI_2) * spline.rows_per_rad;
         let col = (x.floor() as usize).min(self.header.n_lon - 1);
         let row = (y.floor().max(0.0) as usize).min(self.header.n_lat - 2);
         let (wx, dwx, d2wx) = bspline_weights(x - col as f64);
@@ -283,8 +311,8 @@ impl CoastField {
         let mut d_lat_lon = 0.0;
         let mut d_lat_lat = 0.0;
         for a in 0..4 {
-            let start = (row + a) * self.padded_cols + col;
-            let c = &self.coefficients[start..start + 4];
+            let start = (row + a) * spline.padded_cols + col;
+            let c = &spline.coefficients[start..start + 4];
             let c = [c[0] as f64, c[1] as f64, c[2] as f64, c[3] as f64];
             let r0 = wx[0] * c[0] + wx[1] * c[1] + wx[2] * c[2] + wx[3] * c[3];
             let r1 = dwx[0] * c[0] + dwx[1] * c[1] + dwx[2] * c[2] + dwx[3] * c[3];
@@ -296,7 +324,7 @@ impl CoastField {
             d_lat_lon += dwy[a] * r1;
             d_lat_lat += d2wy[a] * r0;
         }
-        let (hx, hy) = (self.cols_per_rad, self.rows_per_rad);
+        let (hx, hy) = (spline.cols_per_rad, spline.rows_per_rad);
         CoastSample {
             distance_m: value,
             d_lat: lat_sign * d_lat * hy,
