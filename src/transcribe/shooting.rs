@@ -110,6 +110,26 @@ struct GroupBuffers {
 }
 
 impl GroupBuffers {
+    /// The start of a group's integration at x, shared by the evaluation and the Hessian pass:
+    /// its parameters, the node state (quadratures 0), acc = the identity on the state columns
+    /// (zero on the parameter columns), no point reached yet.
+    fn start(&mut self, group: &Group, x: &[f64], nx: usize, n: usize) {
+        let np = group.params.len();
+        let n_l = nx + np;
+        for (v, a) in self.params[..np].iter_mut().zip(&group.params) {
+            *v = a.eval(x);
+        }
+        let state = &mut self.state[..n];
+        state.fill(0.0);
+        state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
+        let acc = &mut self.acc[..n * n_l];
+        acc.fill(0.0);
+        for i in 0..nx {
+            acc[i + i * n] = 1.0;
+        }
+        self.point_reached[..group.points.len()].fill(false);
+    }
+
     fn new(plan: &Plan, plan_index: usize) -> GroupBuffers {
         let p = &plan.phases[plan_index];
         let n = p.n_states + p.n_quadratures;
@@ -513,23 +533,13 @@ impl Shooting {
         let n = nx + p.n_quadratures;
         let np = group.params.len();
         let n_l = nx + np;
-        let params = &mut b.params[..np];
-        for (v, a) in params.iter_mut().zip(&group.params) {
-            *v = a.eval(x);
-        }
-        let params = &*params;
+        b.start(group, x, nx, n);
+        let params = &b.params[..np];
         let state = &mut b.state[..n];
-        state.fill(0.0);
-        state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
         // acc = d state / d L, n x n_l column-major.
         let acc = &mut b.acc[..n * n_l];
-        acc.fill(0.0);
-        for i in 0..nx {
-            acc[i + i * n] = 1.0;
-        }
         // Point evaluations need the state (and its derivative) where they sit.
         let reached = &mut b.point_reached[..group.points.len()];
-        reached.fill(false);
         if !group.terminal {
             for (s, sub) in group.subs.iter().enumerate() {
                 w.rhs.set_controls(&sub.laws);

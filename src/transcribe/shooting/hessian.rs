@@ -230,21 +230,11 @@ impl Shooting {
         let np = group.params.len();
         let n_l = nx + np;
         let m = n + np;
-        let params = &mut b.params[..np];
-        for (v, a) in params.iter_mut().zip(&group.params) {
-            *v = a.eval(x);
-        }
-        let params = &*params;
+        b.start(group, x, nx, n);
+        let params = &b.params[..np];
         let state = &mut b.state[..n];
-        state.fill(0.0);
-        state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
         let acc = &mut b.acc[..n * n_l];
-        acc.fill(0.0);
-        for i in 0..nx {
-            acc[i + i * n] = 1.0;
-        }
         let reached = &mut b.point_reached[..group.points.len()];
-        reached.fill(false);
         let local = &mut hw.local[..n_l * n_l];
         local.fill(0.0);
         let seed_stride = hw.max_outputs * n;
