@@ -72,6 +72,20 @@ fn brachistochrone() {
     );
 }
 
+/// Newton's rate with an indefinite exact Hessian (every brachistochrone block is
+/// indefinite): the augmented QP (src/sqp/augment.rs) keeps the exact step, 7 iterations;
+/// with the blocks' eigenvalues clipped the solve converged linearly in 26.
+#[test]
+fn brachistochrone_exact_hessian_converges_superlinearly() {
+    let outcome = solve("models/classic/brachistochrone.ocp");
+    assert_eq!(outcome.result.status, SqpStatus::Converged);
+    assert!(
+        outcome.iterations <= 10,
+        "{} SQP iterations (clipped blocks: 26)",
+        outcome.iterations
+    );
+}
+
 #[test]
 fn goddard() {
     check(

@@ -228,6 +228,20 @@ impl HessianApprox {
         clipped
     }
 
+    /// The blocks' own matrices (exact or quasi-Newton, possibly indefinite) in the order of
+    /// `qp_upper_values`, for the augmented P of `augment.rs`.
+    pub fn raw_upper_values(&self, out: &mut Vec<f64>) {
+        out.clear();
+        for block in &self.blocks {
+            let n = block.range.len();
+            for c in 0..n {
+                for r in 0..=c {
+                    out.push(block.matrix[(r, c)]);
+                }
+            }
+        }
+    }
+
     /// d' B d with the convexified matrices (as used by the QP).
     pub fn quadratic_form(&self, d: &[f64]) -> f64 {
         let mut total = 0.0;

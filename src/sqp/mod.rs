@@ -9,6 +9,7 @@
 //! loop). The algorithm is described in docs/solver.md. The solver knows nothing of the
 //! language or of how the NLP was built.
 
+pub mod augment;
 pub mod hessian;
 pub mod log;
 pub mod merit;

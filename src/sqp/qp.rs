@@ -76,6 +76,10 @@ pub struct QpData<'a> {
     pub hessian_upper: &'a [f64],
     /// Weight of every elastic slack (ignored by the normal layout).
     pub slack_weight: f64,
+    /// The rho of an augmented P (`augment.rs`: `hessian_upper` then holds
+    /// B + rho A_E'A_E + delta I): the equality rows' multipliers are shifted by
+    /// rho a_r'd back to those of B. Zero otherwise.
+    pub augmentation: f64,
 }
 
 /// Clarabel's answer, in SQP terms.
@@ -297,6 +301,41 @@ impl QpLayout {
         self.p_row_idx.len()
     }
 
+    /// A's pattern (column pointers, row indices; the ZeroCone rows come first).
+    pub fn a_pattern(&self) -> (&[usize], &[usize]) {
+        (&self.a_col_ptr, &self.a_row_idx)
+    }
+
+    /// P's upper-triangle pattern (column pointers, row indices).
+    pub fn p_pattern(&self) -> (&[usize], &[usize]) {
+        (&self.p_col_ptr, &self.p_row_idx)
+    }
+
+    /// Replaces P's pattern (the augmented one of `augment.rs`, a superset of the blocks'
+    /// over the step columns); `hessian_upper` is then given in its order.
+    pub fn set_p_pattern(&mut self, col_ptr: Vec<usize>, row_idx: Vec<usize>) {
+        debug_assert_eq!(col_ptr.len(), self.n_vars + self.n_slacks + 1);
+        self.p_col_ptr = col_ptr;
+        self.p_row_idx = row_idx;
+    }
+
+    /// A's values for the Jacobian values `jac_values`.
+    pub fn a_values(&self, jac_values: &[f64]) -> Vec<f64> {
+        self.a_source
+            .iter()
+            .map(|s| match *s {
+                Source::Jacobian { k, negate } => {
+                    if negate {
+                        -jac_values[k]
+                    } else {
+                        jac_values[k]
+                    }
+                }
+                Source::Constant(v) => v,
+            })
+            .collect()
+    }
+
     /// Right-hand side of every row.
     fn rhs(&self, data: &QpData<'_>, bounds: &QpBounds<'_>) -> Vec<f64> {
         let mut b = vec![0.0; self.n_rows];
@@ -335,20 +374,7 @@ impl QpLayout {
         options: &QpOptions,
     ) -> QpSolution {
         let n_cols = self.n_vars + self.n_slacks;
-        let a_values: Vec<f64> = self
-            .a_source
-            .iter()
-            .map(|s| match *s {
-                Source::Jacobian { k, negate } => {
-                    if negate {
-                        -data.jac_values[k]
-                    } else {
-                        data.jac_values[k]
-                    }
-                }
-                Source::Constant(v) => v,
-            })
-            .collect();
+        let a_values = self.a_values(data.jac_values);
         let mut b = self.rhs(data, bounds);
         let mut a_col_ptr = self.a_col_ptr.clone();
         let mut a_row_idx = self.a_row_idx.clone();
@@ -430,7 +456,19 @@ impl QpLayout {
                 ..failed(status)
             };
         }
-        let z = &sol.z;
+        let mut z = sol.z.clone();
+        if data.augmentation > 0.0 {
+            // Px + q + A'z = 0 with P = B + rho sum a_r a_r' (ZeroCone rows r): the
+            // multipliers of B are z_r + rho a_r'x.
+            for j in 0..self.n_vars {
+                for k in self.a_col_ptr[j]..self.a_col_ptr[j + 1] {
+                    let r = self.a_row_idx[k];
+                    if r < self.n_zero_rows {
+                        z[r] += data.augmentation * a.nzval[k] * sol.x[j];
+                    }
+                }
+            }
+        }
         let zr = |r: Option<usize>| r.map_or(0.0, |r| z[r]);
         let lambda = (0..self.n_cons)
             .map(|i| zr(self.eq_row[i]) + zr(self.up_row[i]) - zr(self.lo_row[i]))
@@ -500,6 +538,7 @@ mod tests {
             gradient: &grad,
             hessian_upper: &[1.0, 0.0, 1.0],
             slack_weight: 0.0,
+            augmentation: 0.0,
         };
         let sol = layout.solve(&data, &bounds, &options());
         assert_eq!(sol.status, SolverStatus::Solved);
@@ -534,6 +573,7 @@ mod tests {
             gradient: &[0.0],
             hessian_upper: &[1.0],
             slack_weight: 10.0,
+            augmentation: 0.0,
         };
         let normal = QpLayout::new(&pattern, &bounds, &[0..1], false);
         let sol = normal.solve(&data, &bounds, &options());

@@ -72,7 +72,7 @@ pub enum SettingsError {
 }
 
 /// The keys `SqpSettings::set` accepts (the `sqp.` entries of the shared key list).
-pub const SQP_KEYS: [&str; 10] = [
+pub const SQP_KEYS: [&str; 11] = [
     "sqp.tolerance",
     "sqp.feasibility_tolerance",
     "sqp.complementarity_tolerance",
@@ -83,6 +83,7 @@ pub const SQP_KEYS: [&str; 10] = [
     "sqp.elastic_penalty",
     "sqp.print_level",
     "sqp.qp_max_iterations",
+    "sqp.hessian_augmentation",
 ];
 
 /// Settings of the SQP solver. All tolerances apply to the scaled problem.
@@ -138,6 +139,10 @@ pub struct SqpSettings {
     /// Eigenvalues of a Hessian block below `hessian_min_eigenvalue x max(1, largest
     /// eigenvalue)` are raised to that value before the QP. Default 1e-8.
     pub hessian_min_eigenvalue: f64,
+    /// With `hessian = "exact"`: give the normal QP B + rho A_E'A_E (augment.rs) instead of
+    /// eigenvalue-clipped blocks when some rho makes it positive definite. Key
+    /// `sqp.hessian_augmentation`; default true.
+    pub hessian_augmentation: bool,
     /// Interior-point iterations of Clarabel per QP (its `max_iter`); a QP that needs more
     /// ends with Clarabel's `MaxIterations`. Key `sqp.qp_max_iterations`; default 200.
     pub qp_max_iterations: u32,
@@ -175,6 +180,7 @@ impl Default for SqpSettings {
             scaling_max_gradient: 100.0,
             scaling_min_factor: 1e-8,
             hessian_min_eigenvalue: 1e-8,
+            hessian_augmentation: true,
             qp_max_iterations: 200,
             qp_tolerance: 1e-10,
             qp_loose_tolerance: 1e-10,
@@ -351,6 +357,18 @@ impl SqpSettings {
             }
             "sqp.scaling" => {
                 next.scaling = match value {
+                    SettingValue::Bool(b) => b,
+                    other => {
+                        return Err(SettingsError::WrongType {
+                            key: key.to_string(),
+                            expected: "true or false",
+                            found: other.to_string(),
+                        })
+                    }
+                }
+            }
+            "sqp.hessian_augmentation" => {
+                next.hessian_augmentation = match value {
                     SettingValue::Bool(b) => b,
                     other => {
                         return Err(SettingsError::WrongType {

@@ -10,6 +10,7 @@
 // `vec![0..n]` is one Hessian block covering all variables, as intended.
 #![allow(clippy::single_range_in_vec_init)]
 
+use super::augment::Augmentation;
 use super::hessian::{blocks_covering, is_partition, HessianApprox, UpdateSummary};
 use super::log::{IterationLog, LogRow};
 use super::merit::{
@@ -276,6 +277,15 @@ fn jac_times(pattern: &CscPattern, jac: &[f64], d: &[f64], out: &mut [f64]) {
     }
 }
 
+/// P's values of this iteration: the normal QP's (augmented or the clipped blocks, in the
+/// normal layout's order) and the elastic QP's (the clipped blocks).
+struct QpHessian<'a> {
+    normal: &'a [f64],
+    elastic: &'a [f64],
+    /// rho of the normal QP's augmentation (0 when it is not augmented).
+    rho: f64,
+}
+
 /// The step the QP stage chose for this iteration.
 struct Step {
     d: Vec<f64>,
@@ -506,7 +516,21 @@ pub fn solve_from(
         g_upper: &kkt_bounds_owned.4,
     };
     let mut work = vec![0.0; n];
-    let mut hessian_upper = Vec::with_capacity(qps.normal.p_nnz());
+    // The exact Hessian goes to the normal QP augmented (augment.rs) where the layout allows
+    // it; the elastic and feasibility QPs keep the clipped blocks.
+    let mut augmentation = if hessian_pattern.is_some() && settings.hessian_augmentation {
+        Augmentation::new(&qps.normal)
+    } else {
+        None
+    };
+    if let Some(aug) = &augmentation {
+        let (col_ptr, row_idx) = aug.pattern();
+        qps.normal.set_p_pattern(col_ptr.to_vec(), row_idx.to_vec());
+    }
+    let mut hessian_upper = Vec::with_capacity(qps.elastic.p_nnz());
+    let mut raw_upper = Vec::new();
+    let mut normal_upper = Vec::with_capacity(qps.normal.p_nnz());
+    let mut rho = 0.0;
     let mut hessian_values = vec![0.0; hessian_pattern.as_ref().map_or(0, |p| p.nnz())];
     let mut hessian_lambda = state.lambda.clone();
 
@@ -565,7 +589,39 @@ pub fn solve_from(
                 Err(e) => break SqpStatus::EvaluationError(e),
             }
         }
-        let clipped = hessian.qp_upper_values(&mut hessian_upper);
+        let mut clipped = hessian.qp_upper_values(&mut hessian_upper);
+        rho = 0.0;
+        if let Some(aug) = &mut augmentation {
+            hessian.raw_upper_values(&mut raw_upper);
+            let a_values = qps.normal.a_values(&state.jac);
+            let min_eigenvalue = settings.hessian_min_eigenvalue;
+            match aug.choose(&raw_upper, &a_values, min_eigenvalue, &mut normal_upper) {
+                Some((r, delta)) => {
+                    rho = r;
+                    clipped = 0;
+                    if log.level >= 2 {
+                        log.detail(&format!(
+                            "exact Hessian augmented with rho {r:.1e}, delta {delta:.1e}"
+                        ));
+                    }
+                }
+                None => {
+                    aug.fill(&hessian_upper, &a_values, 0.0, 0.0, &mut normal_upper);
+                    if log.level >= 2 {
+                        log.detail("exact Hessian not positive on the equality rows' null space: blocks clipped");
+                    }
+                }
+            }
+        }
+        let qp_hessian = QpHessian {
+            normal: if augmentation.is_some() {
+                &normal_upper
+            } else {
+                &hessian_upper
+            },
+            elastic: &hessian_upper,
+            rho,
+        };
         qps.tolerance = if acceptable_now {
             settings.qp_tolerance
         } else {
@@ -578,7 +634,7 @@ pub fn solve_from(
             &mut qps,
             &qp_bounds,
             &state,
-            &hessian_upper,
+            &qp_hessian,
             &mut elastic_weight,
             settings,
             theta,
@@ -686,7 +742,7 @@ pub fn solve_from(
             &qp_bounds,
             &state,
             &step,
-            &hessian_upper,
+            &qp_hessian,
             &weights,
             &violations,
             reference,
@@ -802,7 +858,15 @@ pub fn solve_from(
                 &qp_bounds,
                 &kkt_bounds,
                 &state,
-                &hessian_upper,
+                &QpHessian {
+                    normal: if augmentation.is_some() {
+                        &normal_upper
+                    } else {
+                        &hessian_upper
+                    },
+                    elastic: &hessian_upper,
+                    rho,
+                },
                 &tolerances,
                 settings.time_limit - elapsed,
                 &mut work,
@@ -960,7 +1024,7 @@ fn compute_step(
     qps: &mut Qps,
     bounds: &QpBounds<'_>,
     state: &State,
-    hessian_upper: &[f64],
+    hessian: &QpHessian<'_>,
     elastic_weight: &mut f64,
     settings: &SqpSettings,
     theta: f64,
@@ -972,8 +1036,9 @@ fn compute_step(
         constraint_constant: &state.g,
         jac_values: &state.jac,
         gradient: &state.grad,
-        hessian_upper,
+        hessian_upper: hessian.normal,
         slack_weight: 0.0,
+        augmentation: hessian.rho,
     };
     let sol = qps.solve(false, &data, bounds, time_left);
     let normal_status = sol.status;
@@ -1009,6 +1074,8 @@ fn compute_step(
     loop {
         let data = QpData {
             slack_weight: *elastic_weight,
+            hessian_upper: hessian.elastic,
+            augmentation: 0.0,
             ..data
         };
         let sol = qps.solve(true, &data, bounds, time_left);
@@ -1047,6 +1114,7 @@ fn compute_step(
             gradient: &zero,
             hessian_upper: &identity,
             slack_weight: 1.0,
+            augmentation: 0.0,
             ..data
         };
         let feas = qps.solve(true, &data, bounds, time_left);
@@ -1076,7 +1144,7 @@ fn compute_step(
 /// last entry of every column).
 fn identity_upper(qps: &Qps) -> Vec<f64> {
     let mut values = Vec::new();
-    for count in qps.normal.p_column_counts() {
+    for count in qps.elastic.p_column_counts() {
         for r in 0..count {
             values.push(if r + 1 == count { 1.0 } else { 0.0 });
         }
@@ -1102,6 +1170,7 @@ fn feasibility_stationary(
         gradient: &zero,
         hessian_upper: &identity,
         slack_weight: 1.0,
+        augmentation: 0.0,
     };
     let feas = qps.solve(true, &data, bounds, time_left);
     (usable(feas.status) || usable_inexact(&feas)) && inf_norm(&feas.step) <= settings.tolerance
@@ -1127,7 +1196,7 @@ fn line_search(
     bounds: &QpBounds<'_>,
     state: &State,
     step: &Step,
-    hessian_upper: &[f64],
+    hessian: &QpHessian<'_>,
     weights: &[f64],
     violations: &[f64],
     reference_merit: f64,
@@ -1202,8 +1271,9 @@ fn line_search(
                 constraint_constant: &constant,
                 jac_values: &state.jac,
                 gradient: &state.grad,
-                hessian_upper,
+                hessian_upper: hessian.normal,
                 slack_weight: 0.0,
+                augmentation: hessian.rho,
             };
             let soc = qps.solve(false, &data, bounds, time_left);
             if usable(soc.status) {
@@ -1257,12 +1327,12 @@ fn final_correction(
     bounds: &QpBounds<'_>,
     kkt_bounds: &KktBounds<'_>,
     state: &State,
-    hessian_upper: &[f64],
+    hessian: &QpHessian<'_>,
     tolerances: &KktTolerances,
     time_left: f64,
     work: &mut [f64],
 ) -> Option<(State, u32)> {
-    if hessian_upper.len() != qps.normal.p_nnz() {
+    if hessian.normal.len() != qps.normal.p_nnz() {
         return None;
     }
     let data = QpData {
@@ -1270,8 +1340,9 @@ fn final_correction(
         constraint_constant: &state.g,
         jac_values: &state.jac,
         gradient: &state.grad,
-        hessian_upper,
+        hessian_upper: hessian.normal,
         slack_weight: 0.0,
+        augmentation: hessian.rho,
     };
     let sol = qps.solve(false, &data, bounds, time_left);
     if !usable(sol.status) {

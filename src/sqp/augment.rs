@@ -1,0 +1,350 @@
+//! The exact Hessian made usable by Clarabel without changing the QP's step: the
+//! augmented-Lagrangian term rho * sum_r a_r a_r' over the QP's equality rows (the ZeroCone
+//! rows: equality constraints and fixed variables) is added to P.
+//!
+//! On the QP's feasible set every equality row has a_r' d = b_r, so the added term is the
+//! constant rho/2 |b|^2 there and the QP keeps its minimiser; by Finsler's lemma
+//! H + rho A_E'A_E is positive definite for some rho exactly when H is positive definite on
+//! the null space of A_E, the second-order condition of a minimum with equality
+//! constraints. Eigenvalue clipping of each block instead changes the step wherever the
+//! Lagrangian Hessian is indefinite off that null space (every block of the brachistochrone)
+//! and costs Newton's rate. The candidate rho = 0, 1e-2, 1, ..., 1e6 (times the largest
+//! diagonal entry) are tried in turn with a sparse Cholesky factorisation of faer, whose
+//! symbolic part is computed once; `delta I` (the clipping floor) is added to every candidate
+//! so that zero-curvature directions (linear dynamics, singular arcs) pass as they do under
+//! clipping. The multipliers of the augmented QP are those of the original one shifted by
+//! rho a_r'd (`QpLayout::solve` applies it, given rho in `QpData`).
+//!
+//! This module owns the augmented P pattern and its values; it knows nothing of Hessian
+//! updates, line searches or Clarabel's settings.
+
+use super::qp::QpLayout;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::Side;
+
+/// An equality row couples all pairs of its columns; when that makes P's pattern this many
+/// times larger than the blocks' (a dense row, such as one constraint on every node) the
+/// augmentation is not built.
+const MAX_GROWTH: usize = 4;
+
+/// The inertia correction's first delta and its largest, relative to the scale.
+const FIRST_DELTA: f64 = 1e-4;
+const LARGEST_DELTA: f64 = 1e2;
+
+/// rho (relative to the scale) of the inertia-correction steps: large enough that the
+/// equality rows' directions rarely need delta, small enough not to cost Clarabel
+/// interior-point iterations (1e4 took 10-40 % more on Goddard, orbit raising and Delta III;
+/// 1 made orbit raising take 122 SQP iterations; docs/solver.md).
+const DELTA_RHO: f64 = 1e2;
+
+/// Multiples of the largest diagonal entry tried as rho, in order.
+const RHO_FACTORS: [f64; 6] = [0.0, 1e-2, 1.0, 1e2, 1e4, 1e6];
+
+/// One product a_k a_l of two entries (indices into A's values) of one equality row, added
+/// to the P value at `pos`.
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    pos: usize,
+    a: usize,
+    b: usize,
+}
+
+pub struct Augmentation {
+    n: usize,
+    /// The augmented upper-triangle pattern (CSC, rows sorted, diagonal present).
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Position of every value of the layout's block pattern in the augmented pattern.
+    block_pos: Vec<usize>,
+    diag_pos: Vec<usize>,
+    pairs: Vec<Pair>,
+    symbolic: Option<SymbolicLlt<usize>>,
+    /// The last inertia-correction delta relative to the scale (0: none yet).
+    last_delta: f64,
+}
+
+impl Augmentation {
+    /// The augmented pattern of `layout`'s P (its step columns); `None` when the layout has
+    /// no equality row, slack columns, or equality rows so dense that the pattern would grow
+    /// beyond `MAX_GROWTH` times the blocks' pattern.
+    pub fn new(layout: &QpLayout) -> Option<Augmentation> {
+        let n = layout.n_vars;
+        if layout.n_zero_rows == 0 || layout.n_slacks > 0 {
+            return None;
+        }
+        let (a_col_ptr, a_row_idx) = layout.a_pattern();
+        let (p_col_ptr, p_row_idx) = layout.p_pattern();
+        // Entries of every equality row: (column, index into A's values).
+        let mut rows: Vec<Vec<(usize, usize)>> = vec![Vec::new(); layout.n_zero_rows];
+        for j in 0..n {
+            for (k, &r) in a_row_idx
+                .iter()
+                .enumerate()
+                .take(a_col_ptr[j + 1])
+                .skip(a_col_ptr[j])
+            {
+                if r < layout.n_zero_rows {
+                    rows[r].push((j, k));
+                }
+            }
+        }
+        // Union of the block pattern, the diagonal and the rows' pairs, per column.
+        let mut columns: Vec<Vec<usize>> = (0..n)
+            .map(|j| {
+                let mut c = p_row_idx[p_col_ptr[j]..p_col_ptr[j + 1]].to_vec();
+                c.push(j);
+                c
+            })
+            .collect();
+        for row in &rows {
+            for (x, &(cj, _)) in row.iter().enumerate() {
+                for &(ci, _) in &row[..=x] {
+                    let (i, j) = if ci <= cj { (ci, cj) } else { (cj, ci) };
+                    columns[j].push(i);
+                }
+            }
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for c in &mut columns {
+            c.sort_unstable();
+            c.dedup();
+            row_idx.extend_from_slice(c);
+            col_ptr.push(row_idx.len());
+        }
+        if row_idx.len() > MAX_GROWTH * (p_row_idx.len() + n) {
+            return None;
+        }
+        let position = |i: usize, j: usize| -> usize {
+            let col = &row_idx[col_ptr[j]..col_ptr[j + 1]];
+            // Every (i, j) looked up here was inserted into column j above.
+            col_ptr[j] + col.binary_search(&i).unwrap_or_else(|p| p)
+        };
+        let mut block_pos = Vec::with_capacity(p_row_idx.len());
+        for j in 0..n {
+            for &i in &p_row_idx[p_col_ptr[j]..p_col_ptr[j + 1]] {
+                block_pos.push(position(i, j));
+            }
+        }
+        let diag_pos = (0..n).map(|j| position(j, j)).collect();
+        let mut pairs = Vec::new();
+        for row in &rows {
+            for (x, &(cj, kj)) in row.iter().enumerate() {
+                for &(ci, ki) in &row[..=x] {
+                    let (i, j) = if ci <= cj { (ci, cj) } else { (cj, ci) };
+                    // Off-diagonal pairs appear once here for the symmetric pair (i, j),
+                    // (j, i): the upper triangle holds their single value.
+                    pairs.push(Pair {
+                        pos: position(i, j),
+                        a: ki,
+                        b: kj,
+                    });
+                }
+            }
+        }
+        let symbolic = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = SymbolicLlt::try_new(symbolic, Side::Upper).ok();
+        Some(Augmentation {
+            n,
+            col_ptr,
+            row_idx,
+            block_pos,
+            diag_pos,
+            pairs,
+            symbolic,
+            last_delta: 0.0,
+        })
+    }
+
+    /// The augmented upper-triangle pattern (column pointers, row indices).
+    pub fn pattern(&self) -> (&[usize], &[usize]) {
+        (&self.col_ptr, &self.row_idx)
+    }
+
+    /// P = B + rho sum_r a_r a_r' + delta I in the augmented pattern, from the block values
+    /// `block_upper` (the layout's block order) and A's values.
+    pub fn fill(
+        &self,
+        block_upper: &[f64],
+        a_values: &[f64],
+        rho: f64,
+        delta: f64,
+        out: &mut Vec<f64>,
+    ) {
+        out.clear();
+        out.resize(self.row_idx.len(), 0.0);
+        for (v, &p) in block_upper.iter().zip(&self.block_pos) {
+            out[p] += v;
+        }
+        if rho > 0.0 {
+            for pair in &self.pairs {
+                out[pair.pos] += rho * a_values[pair.a] * a_values[pair.b];
+            }
+        }
+        if delta > 0.0 {
+            for &p in &self.diag_pos {
+                out[p] += delta;
+            }
+        }
+    }
+
+    /// Whether the upper-triangle `values` form a positive definite matrix (sparse
+    /// Cholesky; false also when faer reports any other error).
+    fn positive_definite(&self, values: &[f64]) -> bool {
+        let Some(symbolic) = &self.symbolic else {
+            return false;
+        };
+        if values.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        let structure = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let matrix = SparseColMatRef::new(structure, values);
+        Llt::try_new_with_symbolic(symbolic.clone(), matrix, Side::Upper).is_ok()
+    }
+
+    /// P's values for this iteration in `out` and the (rho, delta) they use: the smallest
+    /// candidate rho for which B + rho A_E'A_E + delta0 I is positive definite, with
+    /// delta0 = `min_eigenvalue` * scale (scale: max(1, largest |diagonal entry of B|)); when
+    /// none is, B is not positive on the equality rows' null space and, as IPOPT's inertia
+    /// correction does, delta grows tenfold from a tenth of the last such delta (first 1e-4
+    /// scale) with rho = `DELTA_RHO` scale, up to 1e2 scale. `None` (and `out`
+    /// unspecified) when that fails too.
+    pub fn choose(
+        &mut self,
+        block_upper: &[f64],
+        a_values: &[f64],
+        min_eigenvalue: f64,
+        out: &mut Vec<f64>,
+    ) -> Option<(f64, f64)> {
+        // The largest diagonal entry of B, read from P's values without the additions.
+        self.fill(block_upper, a_values, 0.0, 0.0, out);
+        let scale = self
+            .diag_pos
+            .iter()
+            .fold(1.0f64, |m, &p| m.max(out[p].abs()));
+        let delta0 = min_eigenvalue * scale;
+        for factor in RHO_FACTORS {
+            let rho = factor * scale;
+            self.fill(block_upper, a_values, rho, delta0, out);
+            if self.positive_definite(out) {
+                return Some((rho, delta0));
+            }
+        }
+        let rho = DELTA_RHO * scale;
+        let mut relative = if self.last_delta > 0.0 {
+            (self.last_delta / 10.0).max(FIRST_DELTA / 100.0)
+        } else {
+            FIRST_DELTA
+        };
+        while relative <= LARGEST_DELTA {
+            let delta = relative * scale;
+            self.fill(block_upper, a_values, rho, delta, out);
+            if self.positive_definite(out) {
+                self.last_delta = relative;
+                return Some((rho, delta));
+            }
+            relative *= 10.0;
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+// `&[0..2]` is one Hessian block covering both variables, as intended.
+#[allow(clippy::single_range_in_vec_init)]
+mod tests {
+    use super::*;
+    use crate::nlp::CscPattern;
+    use crate::sqp::qp::{QpBounds, QpData, QpLayout, QpOptions};
+    use clarabel::solver::SolverStatus;
+
+    #[test]
+    fn indefinite_hessian_positive_on_the_constraint_gives_the_newton_step() {
+        // H = [[1, 2], [2, 1]] (eigenvalues 3 and -1), grad = (1, 2), s.t. d0 - d1 = 0:
+        // on d = (t, t) the objective is 3 t^2 + 3 t, so t = -1/2, H d = (-3/2, -3/2), and
+        // H d + grad + J' lambda = 0 gives lambda = 1/2 in both components.
+        let pattern = CscPattern::from_triplets(1, 2, &[(0, 0), (0, 1)]);
+        let jac = [1.0, -1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY, f64::NEG_INFINITY],
+            x_upper: &[f64::INFINITY, f64::INFINITY],
+            g_lower: &[0.0],
+            g_upper: &[0.0],
+        };
+        let mut layout = QpLayout::new(&pattern, &bounds, &[0..2], false);
+        let mut aug = Augmentation::new(&layout).expect("one equality row");
+        let (cp, ri) = aug.pattern();
+        layout.set_p_pattern(cp.to_vec(), ri.to_vec());
+        let block = [1.0, 2.0, 1.0];
+        let a_values = layout.a_values(&jac);
+        let mut p = Vec::new();
+        let (rho, _) = aug
+            .choose(&block, &a_values, 1e-8, &mut p)
+            .expect("positive on the row");
+        assert!(rho > 0.0, "H itself is indefinite");
+        let data = QpData {
+            x: &[0.0, 0.0],
+            constraint_constant: &[0.0],
+            jac_values: &jac,
+            gradient: &[1.0, 2.0],
+            hessian_upper: &p,
+            slack_weight: 0.0,
+            augmentation: rho,
+        };
+        let options = QpOptions {
+            max_iterations: 200,
+            tolerance: 1e-10,
+            time_limit: f64::INFINITY,
+        };
+        let sol = layout.solve(&data, &bounds, &options);
+        assert_eq!(sol.status, SolverStatus::Solved);
+        assert!((sol.step[0] + 0.5).abs() < 1e-7, "{:?}", sol.step);
+        assert!((sol.step[1] + 0.5).abs() < 1e-7, "{:?}", sol.step);
+        // Stationarity of the original (unaugmented) QP with the shifted multiplier.
+        let hd = [-1.5, -1.5];
+        let r0 = hd[0] + 1.0 + jac[0] * sol.lambda[0];
+        let r1 = hd[1] + 2.0 + jac[1] * sol.lambda[0];
+        assert!(
+            r0.abs() < 1e-7 && r1.abs() < 1e-7,
+            "{r0} {r1} {:?}",
+            sol.lambda
+        );
+    }
+
+    #[test]
+    fn negative_curvature_on_the_null_space_gets_the_inertia_correction() {
+        // H = diag(-c, 1), row d1 = 0: on the null space (d0 free) the curvature is -c, which
+        // no rho removes; delta must exceed c (scale max(1, c) = c here).
+        let pattern = CscPattern::from_triplets(1, 2, &[(0, 1)]);
+        let jac = [1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY, f64::NEG_INFINITY],
+            x_upper: &[f64::INFINITY, f64::INFINITY],
+            g_lower: &[0.0],
+            g_upper: &[0.0],
+        };
+        let layout = QpLayout::new(&pattern, &bounds, &[0..2], false);
+        let a_values = layout.a_values(&jac);
+        let mut p = Vec::new();
+        let mut aug = Augmentation::new(&layout).expect("one equality row");
+        let (_, delta) = aug
+            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &mut p)
+            .expect("delta up to 1e2 x scale");
+        // Tenfold steps from 1e-4 x 3: delta = 3 leaves d0 singular, 30 is the first that
+        // passes.
+        assert!((delta - 30.0).abs() < 1e-9, "{delta}");
+        // The next iteration starts from a tenth of the last delta (3, singular), then 30.
+        let (_, again) = aug
+            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &mut p)
+            .expect("as before");
+        assert!((again - 30.0).abs() < 1e-9, "{again}");
+    }
+}
