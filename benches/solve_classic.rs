@@ -81,6 +81,7 @@ fn main() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("models/classic/{stem}.ocp"));
         let mut walls = Vec::new();
         let mut cpus = Vec::new();
+        let mut sqps = Vec::new();
         let mut last = None;
         for _ in 0..repeats {
             let start = Instant::now();
@@ -102,6 +103,9 @@ fn main() {
             let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink());
             cpus.push(thread_cpu_time() - cpu_start);
             walls.push(start.elapsed().as_secs_f64());
+            if let Ok(o) = &outcome {
+                sqps.push(o.result.solve_time);
+            }
             last = outcome.ok();
         }
         let Some(outcome) = last else {
@@ -133,6 +137,8 @@ fn main() {
                 "cpu": cpu,
                 "wall_all": walls,
                 "cpu_all": cpus,
+                "sqp_wall": median(sqps.clone()),
+                "sqp_wall_all": sqps,
                 "qp_time": r.qp_time,
                 "qp_iterations": r.qp_iterations,
                 "evaluation_time": r.evaluation_time,

@@ -7,7 +7,9 @@ error against the published value; the peer method with the least median CPU tim
 that succeeded in every round it ran at that grid, its times, iterations and error; and the ratios
 ours / peer (CPU, wall). The peer's times are its solve only (t_proc_total / t_wall_total,
 construction excluded); ours are the whole `ocp solve` stage (check, transcribe with the guess
-simulation, every solve step, verification).
+simulation, every solve step, verification), and beside them the SQP alone (`sqp_wall`: the
+wall time inside the SQP solver, its QPs and NLP evaluations; the part that does what the
+peer's timed part does) with its own wall-time ratio.
 """
 import glob
 import json
@@ -47,15 +49,18 @@ def main(out):
     print()
     print('Times in ms, medians over the rounds; ratio = ours / peer (below 1: ocp faster). '
           'Peer: the converged method with the least median CPU time at the same grid.\n')
-    print('| problem | N | ocp CPU | ocp wall | ocp it | ocp rel. err | peer method | peer CPU '
-          '| peer wall | peer it | peer rel. err | ratio CPU | ratio wall |')
-    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|')
+    print('| problem | N | ocp CPU | ocp wall | ocp SQP wall | ocp it | ocp rel. err | peer method '
+          '| peer CPU | peer wall | peer it | peer rel. err | ratio CPU | ratio wall '
+          '| ratio SQP wall |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|')
     med = statistics.median
     for mission, (tag, published, key) in PEER.items():
         if mission not in ours:
             continue
         o = ours[mission]
         o_cpu, o_wall = med(r['cpu'] for r in o), med(r['wall'] for r in o)
+        sqp = [r['sqp_wall'] for r in o if 'sqp_wall' in r]
+        o_sqp = med(sqp) if sqp else float('nan')
         best = None
         grid = None
         for (t, method), recs in peers.items():
@@ -67,15 +72,15 @@ def main(out):
                 best = (method, cpu, wall, recs[-1])
                 grid = recs[-1]['grid']
         row = (f"| {mission} | {grid or ''} | {o_cpu * 1e3:.0f} | {o_wall * 1e3:.0f} | "
-               f"{o[-1]['iterations']} | {(o[-1]['objective'] - published) / published:+.1e} | ")
+               f"{o_sqp * 1e3:.0f} | {o[-1]['iterations']} | {(o[-1]['objective'] - published) / published:+.1e} | ")
         if best is None:
-            print(row + 'none converged | | | | | | |')
+            print(row + 'none converged | | | | | | | |')
             continue
         method, cpu, wall, last = best
         value = last[key]
         row += (f"{method} | {cpu * 1e3:.0f} | {wall * 1e3:.0f} | {last['iters']} | "
                 f"{(value - published) / published:+.1e} | {o_cpu / cpu:.2f} | "
-                f"{o_wall / wall:.2f} |")
+                f"{o_wall / wall:.2f} | {o_sqp / wall:.2f} |")
         print(row)
     print('\nEvery peer method (median CPU / wall ms, iterations, status):\n')
     for (tag, method), recs in sorted(peers.items()):

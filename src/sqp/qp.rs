@@ -441,6 +441,13 @@ impl QpLayout {
             input_sparse_dropzeros: false,
             direct_solve_method: "qdldl".to_string(),
             max_threads: 1,
+            // At most four refinement steps per KKT solve (Clarabel: 10). Each step is a
+            // product with K and two triangular solves; the ill-conditioned late
+            // interior-point systems took several each for accuracy that cost no
+            // interior-point iterations when cut. Two were cheaper still with clipped
+            // Hessian blocks but cost SQP iterations with the augmented exact Hessian
+            // (orbit raising 23 -> 35; docs/performance.md).
+            iterative_refinement_max_iter: 4,
             ..DefaultSettings::default()
         };
         let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
