@@ -73,7 +73,7 @@ fn brachistochrone() {
 }
 
 /// Newton's rate with an indefinite exact Hessian (every brachistochrone block is
-/// indefinite): the augmented QP (src/sqp/augment.rs) keeps the exact step, 7 iterations;
+/// indefinite): the augmented QP (src/sqp/augment.rs) keeps the exact step, 6 iterations;
 /// with the blocks' eigenvalues clipped the solve converged linearly in 26.
 #[test]
 fn brachistochrone_exact_hessian_converges_superlinearly() {
