@@ -210,6 +210,17 @@ fn number(key: &str, value: &SettingValue) -> Result<f64, SettingsError> {
     }
 }
 
+fn boolean(key: &str, value: &SettingValue) -> Result<bool, SettingsError> {
+    match value {
+        SettingValue::Bool(b) => Ok(*b),
+        other => Err(SettingsError::WrongType {
+            key: key.to_string(),
+            expected: "true or false",
+            found: other.to_string(),
+        }),
+    }
+}
+
 fn integer(key: &str, value: &SettingValue) -> Result<u64, SettingsError> {
     let v = number(key, value)?;
     if !(v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64) {
@@ -355,30 +366,8 @@ impl SqpSettings {
                     }
                 }
             }
-            "sqp.scaling" => {
-                next.scaling = match value {
-                    SettingValue::Bool(b) => b,
-                    other => {
-                        return Err(SettingsError::WrongType {
-                            key: key.to_string(),
-                            expected: "true or false",
-                            found: other.to_string(),
-                        })
-                    }
-                }
-            }
-            "sqp.hessian_augmentation" => {
-                next.hessian_augmentation = match value {
-                    SettingValue::Bool(b) => b,
-                    other => {
-                        return Err(SettingsError::WrongType {
-                            key: key.to_string(),
-                            expected: "true or false",
-                            found: other.to_string(),
-                        })
-                    }
-                }
-            }
+            "sqp.scaling" => next.scaling = boolean(key, &value)?,
+            "sqp.hessian_augmentation" => next.hessian_augmentation = boolean(key, &value)?,
             "sqp.elastic_penalty" => {
                 let v = number(key, &value)?;
                 next.elastic_penalty = v;

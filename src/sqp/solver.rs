@@ -290,6 +290,27 @@ struct QpHessian<'a> {
     rho: f64,
 }
 
+impl<'a> QpHessian<'a> {
+    /// `augmented_upper` serves the normal QP when the layout is augmented, the clipped
+    /// blocks `clipped_upper` otherwise; the elastic QP always takes the clipped blocks.
+    fn new(
+        augmented: bool,
+        augmented_upper: &'a [f64],
+        clipped_upper: &'a [f64],
+        rho: f64,
+    ) -> QpHessian<'a> {
+        QpHessian {
+            normal: if augmented {
+                augmented_upper
+            } else {
+                clipped_upper
+            },
+            elastic: clipped_upper,
+            rho,
+        }
+    }
+}
+
 /// The step the QP stage chose for this iteration.
 struct Step {
     d: Vec<f64>,
@@ -617,15 +638,7 @@ pub fn solve_from(
                 }
             }
         }
-        let qp_hessian = QpHessian {
-            normal: if augmentation.is_some() {
-                &normal_upper
-            } else {
-                &hessian_upper
-            },
-            elastic: &hessian_upper,
-            rho,
-        };
+        let qp_hessian = QpHessian::new(augmentation.is_some(), &normal_upper, &hessian_upper, rho);
         qps.tolerance = if acceptable_now {
             settings.qp_tolerance
         } else {
@@ -865,15 +878,7 @@ pub fn solve_from(
                 &qp_bounds,
                 &kkt_bounds,
                 &state,
-                &QpHessian {
-                    normal: if augmentation.is_some() {
-                        &normal_upper
-                    } else {
-                        &hessian_upper
-                    },
-                    elastic: &hessian_upper,
-                    rho,
-                },
+                &QpHessian::new(augmentation.is_some(), &normal_upper, &hessian_upper, rho),
                 &tolerances,
                 settings.time_limit - elapsed,
                 &mut work,
