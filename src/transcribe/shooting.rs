@@ -606,13 +606,16 @@ impl Shooting {
             let start = &x[group.x_var..group.x_var + nx];
             let local = &mut b.local[..n_l];
             for (pi, pt) in group.points.iter().enumerate() {
-                let (xs, dxs): (&[f64], Option<&[f64]>) = match (&pt.source, reached[pi]) {
-                    (None, _) => (start, None),
-                    (Some(_), true) => (
-                        &b.point_state[pi * n..(pi + 1) * n],
-                        Some(&b.point_d[pi * n * n_l..(pi + 1) * n * n_l]),
-                    ),
-                    (Some(_), false) => continue,
+                let Some((xs, dxs)) = point_state(
+                    pt,
+                    reached[pi],
+                    pi,
+                    start,
+                    (&b.point_state, &b.point_d),
+                    n,
+                    n_l,
+                ) else {
+                    continue;
                 };
                 let laws = &group.subs[pt.sub].laws;
                 let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
@@ -774,6 +777,30 @@ fn sub_request<'a>(
 /// `acc` (n x n_l, column-major) and the sub-interval's sensitivities to its start state
 /// (`sx`, n x n) and to the group's parameters (`sp`, n x np), the parameters being local
 /// columns nx.. .
+/// The state point `pi` of a group reads and its sensitivity to the group's local
+/// variables: the start node's state (no sensitivity: the point tape's state inputs are the
+/// node variables themselves) or the stored output (`GroupBuffers::point_state`,
+/// `point_d`) of the sub-interval that reached it;
+/// `None` when the integration did not reach it.
+fn point_state<'a>(
+    pt: &crate::transcribe::plan::PointEval,
+    reached: bool,
+    pi: usize,
+    start: &'a [f64],
+    (stored_state, stored_d): (&'a [f64], &'a [f64]),
+    n: usize,
+    n_l: usize,
+) -> Option<(&'a [f64], Option<&'a [f64]>)> {
+    match (&pt.source, reached) {
+        (None, _) => Some((start, None)),
+        (Some(_), true) => Some((
+            &stored_state[pi * n..(pi + 1) * n],
+            Some(&stored_d[pi * n * n_l..(pi + 1) * n * n_l]),
+        )),
+        (Some(_), false) => None,
+    }
+}
+
 fn chain(out: &mut [f64], sx: &[f64], sp: &[f64], acc: &[f64], n: usize, nx: usize) {
     let n_l = out.len() / n;
     let np = n_l - nx;

@@ -15,7 +15,9 @@
 //! sequences grow to the longest and are reused) and its pattern emission. Must emit entries in
 //! the same order for the pattern and for the values.
 
-use super::{chain, integrate_error, point_error, sub_request, PhaseWork, Shooting, Sink};
+use super::{
+    chain, integrate_error, point_error, point_state, sub_request, PhaseWork, Shooting, Sink,
+};
 use crate::integrate::{Method, SecondOrder, SensitivityMode, StepSequence};
 use crate::nlp::EvalError;
 use crate::tape::Tape;
@@ -286,13 +288,16 @@ impl Shooting {
             let n_z = tape.n_inputs();
             let start = &x[group.x_var..group.x_var + nx];
             for (pi, pt) in group.points.iter().enumerate() {
-                let (xs, dxs): (&[f64], Option<&[f64]>) = match (&pt.source, reached[pi]) {
-                    (None, _) => (start, None),
-                    (Some(_), true) => (
-                        &b.point_state[pi * n..(pi + 1) * n],
-                        Some(&b.point_d[pi * n * n_l..(pi + 1) * n * n_l]),
-                    ),
-                    (Some(_), false) => continue,
+                let Some((xs, dxs)) = point_state(
+                    pt,
+                    reached[pi],
+                    pi,
+                    start,
+                    (&b.point_state, &b.point_d),
+                    n,
+                    n_l,
+                ) else {
+                    continue;
                 };
                 hw.point_weights.fill(0.0);
                 for &(out, row) in &pt.rows {
