@@ -163,6 +163,13 @@ pub trait Nlp {
             .collect()
     }
 
+    /// Variables that stand for an integral the rows define (each enters one equality row,
+    /// possibly through local copies). The SQP starts their rows' multipliers from
+    /// stationarity (sqp/start.rs). Default: none.
+    fn integral_vars(&self) -> Vec<usize> {
+        Vec::new()
+    }
+
     /// Lower-triangle CSC pattern of the exact Lagrangian Hessian, if the NLP provides one.
     fn hessian_pattern(&self) -> Option<&CscPattern> {
         None

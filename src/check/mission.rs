@@ -34,6 +34,7 @@ const SETTINGS: &[(&str, SettingKind)] = &[
     ("sqp.print_level", SettingKind::Integer),
     ("sqp.qp_max_iterations", SettingKind::Integer),
     ("sqp.hessian_augmentation", SettingKind::Bool),
+    ("sqp.start_multipliers", SettingKind::Bool),
     ("integrator.method", SettingKind::Choice(&["dopri5", "rk4"])),
     ("integrator.rtol", SettingKind::Number),
     ("integrator.atol", SettingKind::Number),

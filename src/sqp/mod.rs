@@ -5,8 +5,8 @@
 //! `result` (the result and the multiplier sign convention), `scaling` (scale factors and
 //! the scaled view of the NLP), `qp` (Clarabel QPs: layout, data, status), `hessian` (block
 //! quasi-Newton and exact Hessians, convexification), `merit` (l1 merit, penalty, step
-//! lengths), `termination` (KKT measures), `log` (iteration table), `stop` (the Ctrl-C stop request), `solver` (the main
-//! loop). The algorithm is described in docs/solver.md. The solver knows nothing of the
+//! lengths), `termination` (KKT measures), `log` (iteration table), `stop` (the Ctrl-C stop request), `start` (cold-start
+//! multipliers), `solver` (the main loop). The algorithm is described in docs/solver.md. The solver knows nothing of the
 //! language or of how the NLP was built.
 
 pub mod augment;
@@ -18,6 +18,7 @@ pub mod result;
 pub mod scaling;
 pub mod settings;
 pub mod solver;
+pub mod start;
 pub mod status;
 pub mod stop;
 pub mod termination;

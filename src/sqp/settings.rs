@@ -72,7 +72,7 @@ pub enum SettingsError {
 }
 
 /// The keys `SqpSettings::set` accepts (the `sqp.` entries of the shared key list).
-pub const SQP_KEYS: [&str; 11] = [
+pub const SQP_KEYS: [&str; 12] = [
     "sqp.tolerance",
     "sqp.feasibility_tolerance",
     "sqp.complementarity_tolerance",
@@ -84,6 +84,7 @@ pub const SQP_KEYS: [&str; 11] = [
     "sqp.print_level",
     "sqp.qp_max_iterations",
     "sqp.hessian_augmentation",
+    "sqp.start_multipliers",
 ];
 
 /// Settings of the SQP solver. All tolerances apply to the scaled problem.
@@ -143,6 +144,10 @@ pub struct SqpSettings {
     /// eigenvalue-clipped blocks when some rho makes it positive definite. Key
     /// `sqp.hessian_augmentation`; default true.
     pub hessian_augmentation: bool,
+    /// On a cold start, give each equality row that is the only row of a variable inside
+    /// its bounds the multiplier stationarity fixes for it (start.rs), e.g. an integral's tie
+    /// row the cost's weight. Key `sqp.start_multipliers`; default true.
+    pub start_multipliers: bool,
     /// Interior-point iterations of Clarabel per QP (its `max_iter`); a QP that needs more
     /// ends with Clarabel's `MaxIterations`. Key `sqp.qp_max_iterations`; default 200.
     pub qp_max_iterations: u32,
@@ -181,6 +186,7 @@ impl Default for SqpSettings {
             scaling_min_factor: 1e-8,
             hessian_min_eigenvalue: 1e-8,
             hessian_augmentation: true,
+            start_multipliers: true,
             qp_max_iterations: 200,
             qp_tolerance: 1e-10,
             qp_loose_tolerance: 1e-10,
@@ -368,6 +374,7 @@ impl SqpSettings {
             }
             "sqp.scaling" => next.scaling = boolean(key, &value)?,
             "sqp.hessian_augmentation" => next.hessian_augmentation = boolean(key, &value)?,
+            "sqp.start_multipliers" => next.start_multipliers = boolean(key, &value)?,
             "sqp.elastic_penalty" => {
                 let v = number(key, &value)?;
                 next.elastic_penalty = v;

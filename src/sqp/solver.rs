@@ -20,6 +20,7 @@ use super::qp::{QpBounds, QpData, QpLayout, QpOptions, QpSolution};
 use super::result::SqpResult;
 use super::scaling::{ScaledNlp, Scaling};
 use super::settings::{HessianKind, SqpSettings};
+use super::start::{determined_multipliers, StartBounds};
 use super::status::SqpStatus;
 use super::termination::{
     kkt_measures, lagrangian_gradient, violation, KktBounds, KktLevel, KktMeasures, KktPoint,
@@ -383,6 +384,7 @@ pub fn solve_from(
     let var_nominal = nlp.var_nominal();
     let con_nominal = nlp.con_nominal();
     let nlp_blocks = nlp.hessian_blocks();
+    let seeds = nlp.integral_vars();
     let pattern = nlp.jacobian_pattern().clone();
     let nnz = pattern.nnz();
 
@@ -519,6 +521,25 @@ pub fn solve_from(
                 for j in 0..n {
                     nu[j] = b[j] * sf * problem.scaling.var_scale[j];
                 }
+            }
+        }
+    }
+    if settings.start_multipliers {
+        // Only a cold start: a supplied start keeps its multipliers.
+        let cold = start.is_none_or(|s| s.constraint_multipliers.is_none());
+        if cold {
+            let bounds = StartBounds {
+                x_lower: &x_lower,
+                x_upper: &x_upper,
+                g_lower: &g_lower,
+                g_upper: &g_upper,
+            };
+            let set =
+                determined_multipliers(&pattern, &jac, &grad, &x, &bounds, &seeds, &mut lambda);
+            if set > 0 && settings.print_level >= 2 {
+                log.note(&format!(
+                    "starting multipliers: {set} rows determined by stationarity (start.rs)"
+                ));
             }
         }
     }

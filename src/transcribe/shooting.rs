@@ -945,6 +945,21 @@ impl Nlp for Shooting {
         self.plan.rows.labels.clone()
     }
 
+    /// The phases' integral variables and their local copies: the cost reads the copy in the
+    /// mission block when the transcription is separable.
+    fn integral_vars(&self) -> Vec<usize> {
+        let originals: Vec<usize> = self
+            .plan
+            .phases
+            .iter()
+            .flat_map(|p| p.integral_vars.iter().copied())
+            .collect();
+        let copies = self.plan.vars.copy_of.iter().enumerate();
+        let copies = copies.filter(|(_, of)| of.is_some_and(|v| originals.contains(&v)));
+        let copies: Vec<usize> = copies.map(|(j, _)| j).collect();
+        originals.into_iter().chain(copies).collect()
+    }
+
     fn hessian_pattern(&self) -> Option<&CscPattern> {
         Some(&self.hessian_pattern)
     }
