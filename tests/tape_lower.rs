@@ -49,7 +49,7 @@ fn every_model_of_the_ariane_mission_lowers_with_the_rust_builtins() {
     }
     // Without the field, a model calling the atmosphere still lowers: only coast_distance needs data.
     let bare = no_data_builtins();
-    assert!(bare.get("us76_density").is_some() && bare.get("coast_distance").is_none());
+    assert!(bare.get("us76_density").is_ok() && bare.get("coast_distance").is_err());
 }
 
 fn model_id(program: &ocp::ir::Program, name: &str) -> usize {

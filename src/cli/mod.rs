@@ -119,15 +119,19 @@ fn print_model_tapes(program: &Program, sources: &SourceMap, options: &CheckOpti
 }
 
 /// The Rust builtins for lowering, with the coast field from the stdlib (embedded, or the
-/// `OCP_STDLIB` directory).
+/// `OCP_STDLIB` directory), read and decoded only when a mission calls `coast_distance`
+/// (12 MB and a few milliseconds that the other missions need not pay). Errors reading it are
+/// reported at that call, as E1006 with the reason.
 pub fn builtin_library(options: &CheckOptions) -> Result<crate::builtins::BuiltinLibrary, String> {
-    let field = match crate::check::stdlib::read(&options.stdlib, "data/coast_field.bin") {
-        Some(Ok(bytes)) => bytes,
-        Some(Err(e)) => return Err(format!("cannot read stdlib/data/coast_field.bin: {e}")),
-        None => return Err("stdlib/data/coast_field.bin is missing".into()),
+    let stdlib = options.stdlib.clone();
+    let loader = move || match crate::check::stdlib::read(&stdlib, "data/coast_field.bin") {
+        Some(Ok(bytes)) => Ok(bytes),
+        Some(Err(e)) => Err(format!("cannot read stdlib/data/coast_field.bin: {e}")),
+        None => Err("stdlib/data/coast_field.bin is missing".to_string()),
     };
-    crate::builtins::BuiltinLibrary::new(Some(&field))
-        .map_err(|e| format!("stdlib/data/coast_field.bin: {e}"))
+    Ok(crate::builtins::BuiltinLibrary::with_coast_loader(
+        Box::new(loader),
+    ))
 }
 
 /// The coastlines drawn under ground tracks, from the stdlib (embedded, or the `OCP_STDLIB`

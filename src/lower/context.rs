@@ -783,12 +783,13 @@ impl<'a> Lowerer<'a> {
                 let id = match self.builtins.get(name) {
                     Some(&id) => id,
                     None => {
-                        let function = self.library.get(name).ok_or_else(|| {
+                        let function = self.library.get(name).map_err(|why| {
                             Diagnostic::error(
                                 "E1006",
                                 format!("`{name}` is not available: its data could not be loaded"),
                             )
                             .with_primary(span, "this builtin")
+                            .with_note(why)
                             .with_note("coast_distance needs the field stdlib/data/coast_field.bin")
                         })?;
                         arity(function.n_args())?;
