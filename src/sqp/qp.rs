@@ -429,7 +429,7 @@ impl QpLayout {
         {
             return failed(SolverStatus::NumericalError);
         }
-        let settings = DefaultSettings::<f64> {
+        let settings = |equilibrate: bool| DefaultSettings::<f64> {
             max_iter: options.max_iterations,
             time_limit: options.time_limit.max(1e-3),
             verbose: false,
@@ -448,18 +448,36 @@ impl QpLayout {
             // Hessian blocks but cost SQP iterations with the augmented exact Hessian
             // (orbit raising 23 -> 35; docs/performance.md).
             iterative_refinement_max_iter: 4,
+            equilibrate_enable: equilibrate,
             ..DefaultSettings::default()
         };
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
+        // An augmented P (rho A_E'A_E, augment.rs) holds the equality rows a second time,
+        // weighted by rho up to 1e6 times the Hessian's scale; Clarabel's Ruiz equilibration
+        // of that KKT matrix cost interior-point iterations on the missions (orbit raising
+        // 358 -> 273 without it, Delta III 191 -> 164; docs/performance.md). The SQP has
+        // scaled the problem already (scaling.rs). A QP that does not end `Solved` without
+        // it is solved again with it.
+        let unequilibrated = data.augmentation > 0.0;
+        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings(!unequilibrated))
+        {
             Ok(s) => s,
             Err(_) => return failed(SolverStatus::NumericalError),
         };
         solver.solve();
+        let mut spent = 0;
+        if unequilibrated && solver.solution.status != SolverStatus::Solved {
+            spent = solver.solution.iterations;
+            solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings(true)) {
+                Ok(s) => s,
+                Err(_) => return failed(SolverStatus::NumericalError),
+            };
+            solver.solve();
+        }
         let sol = &solver.solution;
         let status = sol.status;
         if sol.x.len() != n_cols || sol.x.iter().any(|v| !v.is_finite()) {
             return QpSolution {
-                iterations: sol.iterations,
+                iterations: spent + sol.iterations,
                 ..failed(status)
             };
         }
@@ -499,7 +517,7 @@ impl QpLayout {
             nu,
             slack_sum,
             row_slacks,
-            iterations: sol.iterations,
+            iterations: spent + sol.iterations,
             primal_residual: sol.r_prim,
             dual_residual: sol.r_dual,
         }
