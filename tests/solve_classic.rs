@@ -119,15 +119,15 @@ fn bryson_denham() {
 /// Cold-start multipliers (src/sqp/start.rs): the cost reads the integral of u^2 / 2, so
 /// stationarity fixes its tie row's multiplier at the cost's weight, and the first exact
 /// Hessian has the integrand's curvature. Bryson-Denham is linear in everything else, so
-/// the first QP is Newton's step on the whole problem: 3 iterations (without: 4, the first
+/// the first QP is Newton's step on the whole problem: 2 iterations (without: 3, the first
 /// QP had no curvature in u and its step was rejected).
 #[test]
 fn bryson_denham_first_hessian_sees_the_cost_curvature() {
     let outcome = solve("models/classic/bryson_denham.ocp");
     assert_eq!(outcome.result.status, SqpStatus::Converged);
     assert!(
-        outcome.iterations <= 3,
-        "{} SQP iterations (zero starting multipliers: 4)",
+        outcome.iterations <= 2,
+        "{} SQP iterations (zero starting multipliers: 3)",
         outcome.iterations
     );
 }

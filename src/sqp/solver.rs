@@ -222,7 +222,7 @@ fn qp_tolerance(settings: &SqpSettings, measures: &KktMeasures) -> f64 {
 
 /// The final correction runs when the scaled violation of a converged point is above this
 /// fraction of `feasibility_tolerance`.
-const FINAL_CORRECTION_FRACTION: f64 = 1e-3;
+const FINAL_CORRECTION_FRACTION: f64 = 1e-2;
 
 /// Accepted points whose merit the nonmonotone line search may compare against.
 const NONMONOTONE_MEMORY: usize = 4;
@@ -889,7 +889,7 @@ pub fn solve_from(
     if status == SqpStatus::Converged {
         let elapsed = started.elapsed().as_secs_f64();
         let before = measure(&state, &kkt_bounds, &mut work);
-        // Below a thousandth of the tolerance squaring the violation buys nothing a user
+        // Below a hundredth of the tolerance squaring the violation buys nothing a user
         // can see, and the QP and the evaluation are a fifth of a four-iteration solve.
         let worth_it = before.primal > FINAL_CORRECTION_FRACTION * settings.feasibility_tolerance;
         if worth_it && elapsed < settings.time_limit {
