@@ -454,7 +454,7 @@ impl QpLayout {
         // An augmented P (rho A_E'A_E, augment.rs) holds the equality rows a second time,
         // weighted by rho up to 1e6 times the Hessian's scale; Clarabel's Ruiz equilibration
         // of that KKT matrix cost interior-point iterations on the missions (orbit raising
-        // 358 -> 273 without it, Delta III 191 -> 164; docs/performance.md). The SQP has
+        // 358 -> 299 without it, Delta III 191 -> 153; docs/solver.md). The SQP has
         // scaled the problem already (scaling.rs). A QP that does not end `Solved` without
         // it is solved again with it.
         let unequilibrated = data.augmentation > 0.0;
