@@ -134,9 +134,9 @@ mod tests {
     const INF: f64 = f64::INFINITY;
 
     /// min 0.5 p s.t. p - q = 0 (row 0, a local copy), q - u^2 = 0 (row 1), u = 3 (row 2):
-    /// p fixes row 0 (-0.5), then q fixes row 1 (-0.5) through the chain; u's column has two
-    /// unknown rows after that... none: rows 1 and 2 — row 1 is known, so u fixes row 2 from
-    /// its own stationarity, 0 + (-2u)(-0.5) + lambda_2 = 0.
+    /// p fixes row 0 (-0.5), then q fixes row 1 (-0.5) through the chain; u's rows are 1
+    /// (now known) and 2, so u's stationarity 0 + (-2u)(-0.5) + lambda_2 = 0 fixes row 2
+    /// (-3 at u = 3).
     #[test]
     fn a_chain_of_ties_reaches_the_integral_row() {
         // Columns: p (row 0), q (rows 0, 1), u (rows 1, 2).
