@@ -153,3 +153,21 @@ fn ascent2d() {
     // the problem is made up, so there is no published optimum.
     check("models/classic/ascent2d.ocp", CONVERGED, 2592.7, 1e-3);
 }
+
+/// Active-set prediction (src/sqp/qp/predict.rs): once orbit raising's active set has
+/// settled, its QPs are answered on the last QP's active set (21 of 32 QP solves), and the
+/// solve still reaches the published optimum (`orbit_raising` above).
+#[test]
+fn orbit_raising_qps_are_answered_on_the_predicted_active_set() {
+    let outcome = solve("models/classic/orbit_raising.ocp");
+    let result = &outcome.result;
+    assert_eq!(result.status, SqpStatus::Converged);
+    assert!(
+        2 * result.qp_predicted >= result.qp_solves,
+        "{} of {} QP solves predicted",
+        result.qp_predicted,
+        result.qp_solves
+    );
+    let error = ((outcome.objective - 1.5252777) / 1.5252777).abs();
+    assert!(error <= 2e-5, "objective {}", outcome.objective);
+}

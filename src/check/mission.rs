@@ -35,6 +35,7 @@ const SETTINGS: &[(&str, SettingKind)] = &[
     ("sqp.qp_max_iterations", SettingKind::Integer),
     ("sqp.hessian_augmentation", SettingKind::Bool),
     ("sqp.start_multipliers", SettingKind::Bool),
+    ("sqp.qp_prediction", SettingKind::Bool),
     ("integrator.method", SettingKind::Choice(&["dopri5", "rk4"])),
     ("integrator.rtol", SettingKind::Number),
     ("integrator.atol", SettingKind::Number),

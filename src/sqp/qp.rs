@@ -10,7 +10,8 @@
 //! one-sided bound is one NonnegativeCone row (a two-sided row is two rows, one per finite
 //! side); infinite bounds have no row. Clarabel does not warm-start and its data updates keep
 //! the set-up scaling, so a fresh solver is set up for every QP (the symbolic work is cheap
-//! next to the numeric factorisations). This module knows nothing of line searches.
+//! next to the numeric factorisations). A QP may first be tried on the last QP's active set
+//! (`predict.rs`). This module knows nothing of line searches.
 
 // Loops index several parallel arrays (rows, bounds, scale factors) at once.
 #![allow(clippy::needless_range_loop)]
@@ -20,6 +21,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use std::ops::Range;
+
+mod predict;
 
 /// Where an entry of A takes its value from.
 #[derive(Clone, Copy, Debug)]
@@ -97,6 +100,11 @@ pub struct QpSolution {
     pub iterations: u32,
     pub primal_residual: f64,
     pub dual_residual: f64,
+    /// Per NonnegativeCone row (in layout order): whether the answer holds it active
+    /// (multiplier above slack). Empty when Clarabel gave no answer.
+    pub active: Vec<bool>,
+    /// Whether the answer came from a predicted active set (`predict.rs`).
+    pub predicted: bool,
 }
 
 /// The Clarabel settings used for every QP (documented in docs/solver.md).
@@ -420,6 +428,8 @@ impl QpLayout {
             iterations: 0,
             primal_residual: f64::INFINITY,
             dual_residual: f64::INFINITY,
+            active: Vec::new(),
+            predicted: false,
         };
         if q.iter()
             .chain(&b)
@@ -429,28 +439,6 @@ impl QpLayout {
         {
             return failed(SolverStatus::NumericalError);
         }
-        let settings = |equilibrate: bool| DefaultSettings::<f64> {
-            max_iter: options.max_iterations,
-            time_limit: options.time_limit.max(1e-3),
-            verbose: false,
-            tol_gap_abs: options.tolerance,
-            tol_gap_rel: options.tolerance,
-            tol_feas: options.tolerance,
-            tol_ktratio: 1e-8,
-            presolve_enable: false,
-            input_sparse_dropzeros: false,
-            direct_solve_method: "qdldl".to_string(),
-            max_threads: 1,
-            // At most four refinement steps per KKT solve (Clarabel: 10). Each step is a
-            // product with K and two triangular solves; the ill-conditioned late
-            // interior-point systems took several each for accuracy that cost no
-            // interior-point iterations when cut. Two were cheaper still with clipped
-            // Hessian blocks but cost SQP iterations with the augmented exact Hessian
-            // (orbit raising 23 -> 35; docs/performance.md).
-            iterative_refinement_max_iter: 4,
-            equilibrate_enable: equilibrate,
-            ..DefaultSettings::default()
-        };
         // An augmented P (rho A_E'A_E, augment.rs) holds the equality rows a second time,
         // weighted by rho up to 1e6 times the Hessian's scale; Clarabel's Ruiz equilibration
         // of that KKT matrix cost interior-point iterations on the missions (orbit raising
@@ -458,8 +446,14 @@ impl QpLayout {
         // scaled the problem already (scaling.rs). A QP that does not end `Solved` without
         // it is solved again with it.
         let unequilibrated = data.augmentation > 0.0;
-        let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings(!unequilibrated))
-        {
+        let mut solver = match DefaultSolver::new(
+            &p,
+            &q,
+            &a,
+            &b,
+            &cones,
+            clarabel_settings(options, !unequilibrated),
+        ) {
             Ok(s) => s,
             Err(_) => return failed(SolverStatus::NumericalError),
         };
@@ -467,21 +461,55 @@ impl QpLayout {
         let mut spent = 0;
         if unequilibrated && solver.solution.status != SolverStatus::Solved {
             spent = solver.solution.iterations;
-            solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings(true)) {
+            solver = match DefaultSolver::new(
+                &p,
+                &q,
+                &a,
+                &b,
+                &cones,
+                clarabel_settings(options, true),
+            ) {
                 Ok(s) => s,
                 Err(_) => return failed(SolverStatus::NumericalError),
             };
             solver.solve();
         }
         let sol = &solver.solution;
-        let status = sol.status;
         if sol.x.len() != n_cols || sol.x.iter().any(|v| !v.is_finite()) {
             return QpSolution {
                 iterations: spent + sol.iterations,
-                ..failed(status)
+                ..failed(sol.status)
             };
         }
-        let mut z = sol.z.clone();
+        let active = (self.n_zero_rows..self.n_rows)
+            .map(|r| sol.z[r] > sol.s[r])
+            .collect();
+        self.answer(
+            data,
+            &a.nzval,
+            &sol.x,
+            sol.z.clone(),
+            Answer {
+                status: sol.status,
+                iterations: spent + sol.iterations,
+                primal_residual: sol.r_prim,
+                dual_residual: sol.r_dual,
+                active,
+                predicted: false,
+            },
+        )
+    }
+
+    /// Maps Clarabel's primal x and duals z (full row order; `a_values` in the layout's A
+    /// order) to the SQP's step and multipliers.
+    fn answer(
+        &self,
+        data: &QpData<'_>,
+        a_values: &[f64],
+        x: &[f64],
+        mut z: Vec<f64>,
+        answer: Answer,
+    ) -> QpSolution {
         if data.augmentation > 0.0 {
             // Px + q + A'z = 0 with P = B + rho sum a_r a_r' (ZeroCone rows r): the
             // multipliers of B are z_r + rho a_r'x.
@@ -489,7 +517,7 @@ impl QpLayout {
                 for k in self.a_col_ptr[j]..self.a_col_ptr[j + 1] {
                     let r = self.a_row_idx[k];
                     if r < self.n_zero_rows {
-                        z[r] += data.augmentation * a.nzval[k] * sol.x[j];
+                        z[r] += data.augmentation * a_values[k] * x[j];
                     }
                 }
             }
@@ -501,8 +529,8 @@ impl QpLayout {
         let nu = (0..self.n_vars)
             .map(|j| zr(self.fix_row[j]) + zr(self.ub_row[j]) - zr(self.lb_row[j]))
             .collect();
-        let slack_sum = sol.x[self.n_vars..].iter().map(|s| s.max(0.0)).sum();
-        let slack = |c: Option<usize>| c.map_or(0.0, |c| sol.x[self.n_vars + c].max(0.0));
+        let slack_sum = x[self.n_vars..].iter().map(|s| s.max(0.0)).sum();
+        let slack = |c: Option<usize>| c.map_or(0.0, |c| x[self.n_vars + c].max(0.0));
         let row_slacks = if self.n_slacks == 0 {
             Vec::new()
         } else {
@@ -511,17 +539,59 @@ impl QpLayout {
                 .collect()
         };
         QpSolution {
-            status,
-            step: sol.x[..self.n_vars].to_vec(),
+            status: answer.status,
+            step: x[..self.n_vars].to_vec(),
             lambda,
             nu,
             slack_sum,
             row_slacks,
-            iterations: spent + sol.iterations,
-            primal_residual: sol.r_prim,
-            dual_residual: sol.r_dual,
+            iterations: answer.iterations,
+            primal_residual: answer.primal_residual,
+            dual_residual: answer.dual_residual,
+            active: answer.active,
+            predicted: answer.predicted,
         }
     }
+}
+
+/// Clarabel's bookkeeping of one answer, passed through to `QpSolution`.
+struct Answer {
+    status: SolverStatus,
+    iterations: u32,
+    primal_residual: f64,
+    dual_residual: f64,
+    active: Vec<bool>,
+    predicted: bool,
+}
+
+/// The Clarabel settings of every QP solve (docs/solver.md).
+fn clarabel_settings(options: &QpOptions, equilibrate: bool) -> DefaultSettings<f64> {
+    DefaultSettings::<f64> {
+        max_iter: options.max_iterations,
+        time_limit: options.time_limit.max(1e-3),
+        verbose: false,
+        tol_gap_abs: options.tolerance,
+        tol_gap_rel: options.tolerance,
+        tol_feas: options.tolerance,
+        tol_ktratio: 1e-8,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        direct_solve_method: "qdldl".to_string(),
+        max_threads: 1,
+        // At most four refinement steps per KKT solve (Clarabel: 10). Each step is a
+        // product with K and two triangular solves; the ill-conditioned late
+        // interior-point systems took several each for accuracy that cost no
+        // interior-point iterations when cut. Two were cheaper still with clipped
+        // Hessian blocks but cost SQP iterations with the augmented exact Hessian
+        // (orbit raising 23 -> 35; docs/performance.md).
+        iterative_refinement_max_iter: 4,
+        equilibrate_enable: equilibrate,
+        ..DefaultSettings::default()
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
 #[cfg(test)]

@@ -59,6 +59,8 @@ pub struct SqpResult {
     pub qp_solves: usize,
     /// Clarabel interior-point iterations summed over all QPs.
     pub qp_iterations: usize,
+    /// QP solves answered on a predicted active set (qp/predict.rs), among `qp_solves`.
+    pub qp_predicted: usize,
     /// Calls of `eval_functions`, `eval_derivatives` and `eval_hessian`.
     pub function_evaluations: usize,
     pub derivative_evaluations: usize,

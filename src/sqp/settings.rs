@@ -72,7 +72,7 @@ pub enum SettingsError {
 }
 
 /// The keys `SqpSettings::set` accepts (the `sqp.` entries of the shared key list).
-pub const SQP_KEYS: [&str; 12] = [
+pub const SQP_KEYS: [&str; 13] = [
     "sqp.tolerance",
     "sqp.feasibility_tolerance",
     "sqp.complementarity_tolerance",
@@ -85,6 +85,7 @@ pub const SQP_KEYS: [&str; 12] = [
     "sqp.qp_max_iterations",
     "sqp.hessian_augmentation",
     "sqp.start_multipliers",
+    "sqp.qp_prediction",
 ];
 
 /// Settings of the SQP solver. All tolerances apply to the scaled problem.
@@ -148,6 +149,11 @@ pub struct SqpSettings {
     /// its bounds the multiplier stationarity fixes for it (start.rs), e.g. an integral's tie
     /// row the cost's weight. Key `sqp.start_multipliers`; default true.
     pub start_multipliers: bool,
+    /// With `hessian = "exact"`: try each normal QP first on the last QP's active set
+    /// (qp/predict.rs), one factorisation instead of a full interior-point solve when the
+    /// active set has settled. Quasi-Newton Hessians never predict (solver.rs says why).
+    /// Key `sqp.qp_prediction`; default true.
+    pub qp_prediction: bool,
     /// Interior-point iterations of Clarabel per QP (its `max_iter`); a QP that needs more
     /// ends with Clarabel's `MaxIterations`. Key `sqp.qp_max_iterations`; default 200.
     pub qp_max_iterations: u32,
@@ -187,6 +193,7 @@ impl Default for SqpSettings {
             hessian_min_eigenvalue: 1e-8,
             hessian_augmentation: true,
             start_multipliers: true,
+            qp_prediction: true,
             qp_max_iterations: 200,
             qp_tolerance: 1e-10,
             qp_loose_tolerance: 1e-10,
@@ -375,6 +382,7 @@ impl SqpSettings {
             "sqp.scaling" => next.scaling = boolean(key, &value)?,
             "sqp.hessian_augmentation" => next.hessian_augmentation = boolean(key, &value)?,
             "sqp.start_multipliers" => next.start_multipliers = boolean(key, &value)?,
+            "sqp.qp_prediction" => next.qp_prediction = boolean(key, &value)?,
             "sqp.elastic_penalty" => {
                 let v = number(key, &value)?;
                 next.elastic_penalty = v;

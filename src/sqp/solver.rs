@@ -61,6 +61,7 @@ fn empty_result(status: SqpStatus, n: usize, m: usize, started: Instant) -> SqpR
         iterations: 0,
         qp_solves: 0,
         qp_iterations: 0,
+        qp_predicted: 0,
         function_evaluations: 0,
         derivative_evaluations: 0,
         hessian_evaluations: 0,
@@ -171,7 +172,26 @@ struct Qps {
     solves: usize,
     iterations: usize,
     seconds: f64,
+    prediction: Prediction,
 }
+
+/// When a normal QP is first tried on the last one's active set (`qp/predict.rs`).
+struct Prediction {
+    enabled: bool,
+    /// The active set of the last normal QP answer; empty before the first.
+    active: Vec<bool>,
+    /// Normal QPs still to be solved in full before the next try.
+    skip: u32,
+    /// Failed tries in a row: after k of them the next 2^k normal QPs (at most
+    /// `MAX_PREDICTION_SKIP`) skip the prediction, so a solve whose active set keeps
+    /// changing (Goddard's singular arc) pays for few failed tries.
+    failures: u32,
+    tries: usize,
+    hits: usize,
+}
+
+/// Longest run of normal QPs solved in full after failed predictions.
+const MAX_PREDICTION_SKIP: u32 = 8;
 
 impl Qps {
     fn solve(
@@ -191,8 +211,34 @@ impl Qps {
             },
             time_limit: time_left,
         };
+        let prediction = &mut self.prediction;
+        if !elastic && prediction.enabled && !prediction.active.is_empty() {
+            if prediction.skip > 0 {
+                prediction.skip -= 1;
+            } else {
+                prediction.tries += 1;
+                let predicted =
+                    self.normal
+                        .solve_predicted(data, bounds, &options, &prediction.active);
+                if let Some(sol) = predicted {
+                    let prediction = &mut self.prediction;
+                    prediction.hits += 1;
+                    prediction.failures = 0;
+                    prediction.active.clone_from(&sol.active);
+                    self.solves += 1;
+                    self.iterations += sol.iterations as usize;
+                    self.seconds += start.elapsed().as_secs_f64();
+                    return sol;
+                }
+                prediction.failures += 1;
+                prediction.skip = (1 << prediction.failures.min(4)).min(MAX_PREDICTION_SKIP);
+            }
+        }
         let layout = if elastic { &self.elastic } else { &self.normal };
         let sol = layout.solve(data, bounds, &options);
+        if !elastic && usable(sol.status) {
+            self.prediction.active.clone_from(&sol.active);
+        }
         self.solves += 1;
         self.iterations += sol.iterations as usize;
         self.seconds += start.elapsed().as_secs_f64();
@@ -244,8 +290,10 @@ fn usable_inexact(sol: &QpSolution) -> bool {
     !sol.step.is_empty() && sol.primal_residual <= 1e-6 && sol.dual_residual <= 1e-6
 }
 
-fn status_name(status: SolverStatus, elastic: bool) -> String {
+/// The QP column of the log; `predicted`: solved on the last QP's active set.
+fn status_name(status: SolverStatus, elastic: bool, predicted: bool) -> String {
     let base = match status {
+        SolverStatus::Solved if predicted => "predicted",
         SolverStatus::Solved => "solved",
         SolverStatus::AlmostSolved => "almost",
         SolverStatus::PrimalInfeasible => "infeasible",
@@ -323,6 +371,8 @@ struct Step {
     elastic: bool,
     status: SolverStatus,
     qp_iterations: u32,
+    /// Solved on the last QP's active set (`qp/predict.rs`).
+    predicted: bool,
 }
 
 enum StepOutcome {
@@ -479,6 +529,18 @@ pub fn solve_from(
         solves: 0,
         iterations: 0,
         seconds: 0.0,
+        prediction: Prediction {
+            // Quasi-Newton Hessians are not predicted: with block SR1 the predicted steps
+            // cost Ariane case 1 four more iterations (41 -> 45) at the same time, and at
+            // HS116's iteration 9 the predicted multipliers certified a KKT point 3.6e-5
+            // above the published optimum, which the interior-point QPs leave.
+            enabled: settings.qp_prediction && settings.hessian == HessianKind::Exact,
+            active: Vec::new(),
+            skip: 0,
+            failures: 0,
+            tries: 0,
+            hits: 0,
+        },
     };
     let tolerances = KktTolerances {
         stationarity: settings.tolerance,
@@ -720,7 +782,7 @@ pub fn solve_from(
                 state.lambda.copy_from_slice(&step.lambda);
                 state.nu.copy_from_slice(&step.nu);
                 last = LastIteration {
-                    qp_status: status_name(step.status, false),
+                    qp_status: status_name(step.status, false, step.predicted),
                     qp_iterations: step.qp_iterations,
                     step_length: 0.0,
                     ..LastIteration::default()
@@ -871,7 +933,7 @@ pub fn solve_from(
         };
         iteration += 1;
         last = LastIteration {
-            qp_status: status_name(step.status, step.elastic)
+            qp_status: status_name(step.status, step.elastic, step.predicted)
                 + if accepted.second_order { "+soc" } else { "" },
             qp_iterations: step.qp_iterations,
             step_length: alpha,
@@ -1090,6 +1152,7 @@ fn compute_step(
             elastic: false,
             status: sol.status,
             qp_iterations: sol.iterations,
+            predicted: sol.predicted,
         });
     }
     if sol.status == SolverStatus::MaxTime {
@@ -1170,6 +1233,7 @@ fn compute_step(
         elastic: true,
         status: sol.status,
         qp_iterations: iterations,
+        predicted: false,
     })
 }
 
@@ -1477,6 +1541,7 @@ fn build_result(
         iterations: totals.iteration,
         qp_solves: qps.solves,
         qp_iterations: qps.iterations,
+        qp_predicted: qps.prediction.hits,
         function_evaluations: problem.counts.functions,
         derivative_evaluations: problem.counts.derivatives,
         hessian_evaluations: problem.counts.hessians,
