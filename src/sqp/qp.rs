@@ -23,6 +23,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 use std::ops::Range;
 
 mod predict;
+pub use predict::KeptSolver;
 
 /// Where an entry of A takes its value from.
 #[derive(Clone, Copy, Debug)]

@@ -16,7 +16,7 @@ use super::log::{IterationLog, LogRow};
 use super::merit::{
     directional_derivative, merit, next_step_length, row_violations, update_weights,
 };
-use super::qp::{QpBounds, QpData, QpLayout, QpOptions, QpSolution};
+use super::qp::{KeptSolver, QpBounds, QpData, QpLayout, QpOptions, QpSolution};
 use super::result::SqpResult;
 use super::scaling::{ScaledNlp, Scaling};
 use super::settings::{HessianKind, SqpSettings};
@@ -180,6 +180,7 @@ struct Prediction {
     enabled: bool,
     /// The active set of the last normal QP answer; empty before the first.
     active: Vec<bool>,
+    kept: KeptSolver,
     /// Normal QPs still to be solved in full before the next try.
     skip: u32,
     /// Failed tries in a row: after k of them the next 2^k normal QPs (at most
@@ -217,9 +218,13 @@ impl Qps {
                 prediction.skip -= 1;
             } else {
                 prediction.tries += 1;
-                let predicted =
-                    self.normal
-                        .solve_predicted(data, bounds, &options, &prediction.active);
+                let predicted = self.normal.solve_predicted(
+                    data,
+                    bounds,
+                    &options,
+                    &prediction.active,
+                    &mut prediction.kept,
+                );
                 if let Some(sol) = predicted {
                     let prediction = &mut self.prediction;
                     prediction.hits += 1;
@@ -536,6 +541,7 @@ pub fn solve_from(
             // above the published optimum, which the interior-point QPs leave.
             enabled: settings.qp_prediction && settings.hessian == HessianKind::Exact,
             active: Vec::new(),
+            kept: KeptSolver::default(),
             skip: 0,
             failures: 0,
             tries: 0,

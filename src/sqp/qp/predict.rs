@@ -27,6 +27,18 @@ const LEAVE_FRACTION: f64 = 0.1;
 /// none; more means the predicted rows leave the KKT matrix (nearly) singular.
 const MAX_ITERATIONS: u32 = 3;
 
+/// The Clarabel solver of the last equality QP, kept for the next one on the same active
+/// set: Clarabel's data updates keep the set-up's ordering (AMD), symbolic factorisation
+/// and equilibration (orbit raising's QP time 0.11 -> 0.05 s, docs/solver.md). The kept
+/// equilibration is the first solve's; a later one may then take an iteration or two.
+#[derive(Default)]
+pub struct KeptSolver {
+    active: Vec<bool>,
+    solver: Option<DefaultSolver<f64>>,
+    /// Clarabel set-ups so far (the solves that could not update the kept solver).
+    set_ups: usize,
+}
+
 /// What one equality-constrained solve says.
 enum Round {
     /// The full QP's solution.
@@ -47,6 +59,7 @@ impl QpLayout {
         bounds: &QpBounds<'_>,
         options: &QpOptions,
         active: &[bool],
+        kept_solver: &mut KeptSolver,
     ) -> Option<QpSolution> {
         if self.n_slacks > 0 || active.len() != self.n_rows - self.n_zero_rows {
             return None;
@@ -66,7 +79,16 @@ impl QpLayout {
         let mut guess = active.to_vec();
         let mut iterations = 0;
         for _ in 0..ROUNDS {
-            match self.solve_on(data, options, &a_values, &b, &guess, &mut iterations)? {
+            let round = self.solve_on(
+                data,
+                options,
+                &a_values,
+                &b,
+                &guess,
+                kept_solver,
+                &mut iterations,
+            )?;
+            match round {
                 Round::Solution(sol) => return Some(sol),
                 Round::Corrected(next) => guess = next,
             }
@@ -76,6 +98,7 @@ impl QpLayout {
 
     /// One equality-constrained solve on `active`; `None` when Clarabel gives no usable
     /// answer. `iterations` accumulates Clarabel's iterations over the rounds.
+    #[allow(clippy::too_many_arguments)]
     fn solve_on(
         &self,
         data: &QpData<'_>,
@@ -83,6 +106,7 @@ impl QpLayout {
         a_values: &[f64],
         b: &[f64],
         active: &[bool],
+        kept_solver: &mut KeptSolver,
         iterations: &mut u32,
     ) -> Option<Round> {
         let n = self.n_vars;
@@ -115,23 +139,40 @@ impl QpLayout {
             .filter(|&r| kept_as[r].is_some())
             .map(|r| b[r])
             .collect();
-        let a = CscMatrix::new(kept, n, col_ptr, row_idx, values);
-        let p = CscMatrix::new(
-            n,
-            n,
-            self.p_col_ptr.clone(),
-            self.p_row_idx.clone(),
-            data.hessian_upper.to_vec(),
-        );
         // Equilibrated even for an augmented P (which the full QP is not, qp.rs): what
         // equilibration costs there is interior-point iterations, and here there are none;
         // without it ascent2d's equality QPs missed the tolerance (AlmostSolved, or no
         // answer in MAX_ITERATIONS) and no prediction held.
         let mut settings = clarabel_settings(options, true);
         settings.max_iter = MAX_ITERATIONS;
-        let cones = [SupportedConeT::ZeroConeT(kept)];
-        let mut solver =
-            DefaultSolver::new(&p, data.gradient, &a, &reduced_b, &cones, settings).ok()?;
+        let solver = match &mut kept_solver.solver {
+            Some(solver) if kept_solver.active == active => {
+                // The same rows as last time: new values in the set-up's structure.
+                solver.update_settings(settings).ok()?;
+                solver.update_P(&data.hessian_upper.to_vec()).ok()?;
+                solver.update_A(&values).ok()?;
+                solver.update_q(&data.gradient.to_vec()).ok()?;
+                solver.update_b(&reduced_b).ok()?;
+                solver
+            }
+            _ => {
+                let a = CscMatrix::new(kept, n, col_ptr, row_idx, values);
+                let p = CscMatrix::new(
+                    n,
+                    n,
+                    self.p_col_ptr.clone(),
+                    self.p_row_idx.clone(),
+                    data.hessian_upper.to_vec(),
+                );
+                let cones = [SupportedConeT::ZeroConeT(kept)];
+                kept_solver.active = active.to_vec();
+                kept_solver.solver = None;
+                kept_solver.set_ups += 1;
+                let solver =
+                    DefaultSolver::new(&p, data.gradient, &a, &reduced_b, &cones, settings).ok()?;
+                kept_solver.solver.insert(solver)
+            }
+        };
         solver.solve();
         let sol = &solver.solution;
         *iterations += sol.iterations;
@@ -204,6 +245,7 @@ impl QpLayout {
 #[cfg(test)]
 mod tests {
     use super::super::{QpBounds, QpData, QpLayout, QpOptions};
+    use super::KeptSolver;
     use crate::nlp::CscPattern;
     use clarabel::solver::SolverStatus;
 
@@ -258,7 +300,13 @@ mod tests {
             assert!(!full.predicted);
             assert_eq!(full.active, vec![true, false]);
             let sol = layout
-                .solve_predicted(data, bounds, &options(), &full.active)
+                .solve_predicted(
+                    data,
+                    bounds,
+                    &options(),
+                    &full.active,
+                    &mut KeptSolver::default(),
+                )
                 .expect("the right active set verifies");
             assert_kkt_point(&sol);
             assert_eq!(sol.iterations, 0);
@@ -270,14 +318,54 @@ mod tests {
         small_qp(|layout, data, bounds| {
             // Nothing active: d = (1, 0) violates row 1, which joins in the second round.
             let sol = layout
-                .solve_predicted(data, bounds, &options(), &[false, false])
+                .solve_predicted(
+                    data,
+                    bounds,
+                    &options(),
+                    &[false, false],
+                    &mut KeptSolver::default(),
+                )
                 .expect("one correction suffices");
             assert_kkt_point(&sol);
             // Both active: three rows on two variables, inconsistent; Clarabel finds no
             // answer and the prediction is given up.
             assert!(layout
-                .solve_predicted(data, bounds, &options(), &[true, true])
+                .solve_predicted(
+                    data,
+                    bounds,
+                    &options(),
+                    &[true, true],
+                    &mut KeptSolver::default()
+                )
                 .is_none());
+        });
+    }
+
+    #[test]
+    fn the_kept_solver_takes_the_next_qps_data() {
+        // Row 1 active: d = (0.6, 0.4) whatever the gradient; stationarity
+        // d + grad + J' lambda = 0 gives lambda = (1, 0.4) for grad = (-2, -1) and
+        // (1.5, 0.9) for grad = (-3, -1). The second solve updates the first's Clarabel
+        // solver (same rows) instead of setting up a new one.
+        small_qp(|layout, data, bounds| {
+            let mut kept = KeptSolver::default();
+            let first = layout
+                .solve_predicted(data, bounds, &options(), &[true, false], &mut kept)
+                .expect("the right active set verifies");
+            assert_kkt_point(&first);
+            assert_eq!(kept.set_ups, 1);
+            let steeper = QpData {
+                gradient: &[-3.0, -1.0],
+                ..*data
+            };
+            let second = layout
+                .solve_predicted(&steeper, bounds, &options(), &[true, false], &mut kept)
+                .expect("the right active set verifies");
+            assert_eq!(kept.set_ups, 1);
+            assert!((second.step[0] - 0.6).abs() < 1e-8, "{:?}", second.step);
+            assert!((second.step[1] - 0.4).abs() < 1e-8, "{:?}", second.step);
+            assert!((second.lambda[0] - 1.5).abs() < 1e-7, "{:?}", second.lambda);
+            assert!((second.lambda[1] - 0.9).abs() < 1e-7, "{:?}", second.lambda);
         });
     }
 
@@ -313,13 +401,25 @@ mod tests {
             assert_eq!(sol.active, vec![true, false, true, false]);
         };
         let sol = layout
-            .solve_predicted(&data, &bounds, &options(), &[false; 4])
+            .solve_predicted(
+                &data,
+                &bounds,
+                &options(),
+                &[false; 4],
+                &mut KeptSolver::default(),
+            )
             .expect("the bounds join in one round");
         at_the_upper_bounds(&sol);
         // Both lower bounds active: their multipliers are -1, they leave; the
         // unconstrained minimiser violates the upper bounds, which join: three rounds.
         let sol = layout
-            .solve_predicted(&data, &bounds, &options(), &[false, true, false, true])
+            .solve_predicted(
+                &data,
+                &bounds,
+                &options(),
+                &[false, true, false, true],
+                &mut KeptSolver::default(),
+            )
             .expect("three rounds suffice");
         at_the_upper_bounds(&sol);
     }
@@ -345,7 +445,7 @@ mod tests {
             augmentation: 0.0,
         };
         assert!(layout
-            .solve_predicted(&data, &bounds, &options(), &[])
+            .solve_predicted(&data, &bounds, &options(), &[], &mut KeptSolver::default())
             .is_none());
     }
 }
