@@ -72,7 +72,7 @@ fn main() {
     println!();
     let library =
         ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib loads");
-    println!("| mission | status | iterations | integrations | wall [s] | CPU [s] | QP [s] | QPs | QP iterations | evaluation [s] | verification | objective | published | rel. error |");
+    println!("| mission | status | iterations | integrations | wall [s] | CPU [s] | QP [s] | QPs (predicted) | QP iterations | evaluation [s] | verification | objective | published | rel. error |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (stem, published, source) in MISSIONS {
         if !only.is_empty() && !only.iter().any(|o| o == stem) {
@@ -115,12 +115,13 @@ fn main() {
         let r = &outcome.result;
         let rel_error = ((outcome.objective - published) / published).abs();
         println!(
-            "| {stem} | {} | {} | {} | {wall:.3} | {cpu:.3} | {:.3} | {} | {} | {:.3} | {} ({:.1e}) | {:.9} | {published} ({source}) | {rel_error:.1e} |",
+            "| {stem} | {} | {} | {} | {wall:.3} | {cpu:.3} | {:.3} | {} ({}) | {} | {:.3} | {} ({:.1e}) | {:.9} | {published} ({source}) | {rel_error:.1e} |",
             r.status,
             outcome.iterations,
             outcome.shooting.integrations,
             r.qp_time,
             r.qp_solves,
+            r.qp_predicted,
             r.qp_iterations,
             r.evaluation_time,
             if outcome.verification.passed { "passed" } else { "FAILED" },
@@ -141,6 +142,8 @@ fn main() {
                 "sqp_wall_all": sqps,
                 "qp_time": r.qp_time,
                 "qp_iterations": r.qp_iterations,
+                "qp_solves": r.qp_solves,
+                "qp_predicted": r.qp_predicted,
                 "evaluation_time": r.evaluation_time,
                 "objective": outcome.objective,
                 "published": published,

@@ -129,6 +129,7 @@ fn child(stem: &str) {
         "peak_kb": peak_kb(),
         "qp_s": r.qp_time,
         "qp_solves": r.qp_solves,
+        "qp_predicted": r.qp_predicted,
         "evaluation_s": r.evaluation_time,
         "verified": outcome.verification.passed,
         "max_violation": outcome.verification.max_violation,

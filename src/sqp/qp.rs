@@ -600,7 +600,7 @@ mod tests {
     use super::*;
     use crate::nlp::CscPattern;
 
-    fn options() -> QpOptions {
+    pub(super) fn options() -> QpOptions {
         QpOptions {
             max_iterations: 200,
             tolerance: 1e-10,
@@ -608,16 +608,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn small_qp_matches_its_closed_form_kkt_point() {
-        // min 1/2 (d0^2 + d1^2) - 2 d0 - d1 s.t. d0 + d1 = 1 (row 0), d0 - d1 <= 0.2
-        // (row 1), d1 <= 0.5 (bound). On the equality alone the minimiser is (1, 0), which
-        // violates row 1; with row 1 active d = (0.6, 0.4), lambda = (1, 0.4), nu = 0.
+    /// min 1/2 (d0^2 + d1^2) - 2 d0 - d1 s.t. d0 + d1 = 1 (row 0), d0 - d1 <= 0.2 (row 1),
+    /// d1 <= 0.5 (bound). On the equality alone the minimiser is (1, 0), which violates
+    /// row 1; with row 1 active d = (0.6, 0.4), lambda = (1, 0.4), nu = 0. NonnegativeCone
+    /// rows: row 1's upper side, then d1's upper bound.
+    pub(super) fn small_qp(solve: impl Fn(&QpLayout, &QpData<'_>, &QpBounds<'_>)) {
         let pattern = CscPattern::from_triplets(2, 2, &[(0, 0), (0, 1), (1, 0), (1, 1)]);
-        let jac = [1.0, 1.0, 1.0, -1.0];
-        let x = [0.0, 0.0];
-        let g = [0.0, 0.0];
-        let grad = [-2.0, -1.0];
         let bounds = QpBounds {
             x_lower: &[f64::NEG_INFINITY, f64::NEG_INFINITY],
             x_upper: &[f64::INFINITY, 0.5],
@@ -625,30 +621,38 @@ mod tests {
             g_upper: &[1.0, 0.2],
         };
         let layout = QpLayout::new(&pattern, &bounds, &[0..2], false);
-        assert_eq!(layout.n_zero_rows, 1);
-        assert_eq!(layout.n_rows, 3);
         let data = QpData {
-            x: &x,
-            constraint_constant: &g,
-            jac_values: &jac,
-            gradient: &grad,
+            x: &[0.0, 0.0],
+            constraint_constant: &[0.0, 0.0],
+            jac_values: &[1.0, 1.0, 1.0, -1.0],
+            gradient: &[-2.0, -1.0],
             hessian_upper: &[1.0, 0.0, 1.0],
             slack_weight: 0.0,
             augmentation: 0.0,
         };
-        let sol = layout.solve(&data, &bounds, &options());
-        assert_eq!(sol.status, SolverStatus::Solved);
-        assert!((sol.step[0] - 0.6).abs() < 1e-8);
-        assert!((sol.step[1] - 0.4).abs() < 1e-8);
-        // Stationarity: B d + grad + J' lambda + nu = 0.
-        for j in 0..2 {
-            let mut r = sol.step[j] + grad[j] + sol.nu[j];
-            r += jac[2 * j] * sol.lambda[0] + jac[2 * j + 1] * sol.lambda[1];
-            assert!(r.abs() < 1e-8, "stationarity {j}: {r}");
-        }
-        assert!((sol.lambda[0] - 1.0).abs() < 1e-7);
-        assert!((sol.lambda[1] - 0.4).abs() < 1e-7);
-        assert!(sol.nu[1].abs() < 1e-7);
+        solve(&layout, &data, &bounds);
+    }
+
+    #[test]
+    fn small_qp_matches_its_closed_form_kkt_point() {
+        small_qp(|layout, data, bounds| {
+            assert_eq!(layout.n_zero_rows, 1);
+            assert_eq!(layout.n_rows, 3);
+            let sol = layout.solve(data, bounds, &options());
+            assert_eq!(sol.status, SolverStatus::Solved);
+            assert!((sol.step[0] - 0.6).abs() < 1e-8);
+            assert!((sol.step[1] - 0.4).abs() < 1e-8);
+            // Stationarity: B d + grad + J' lambda + nu = 0.
+            let (grad, jac) = (data.gradient, data.jac_values);
+            for j in 0..2 {
+                let mut r = sol.step[j] + grad[j] + sol.nu[j];
+                r += jac[2 * j] * sol.lambda[0] + jac[2 * j + 1] * sol.lambda[1];
+                assert!(r.abs() < 1e-8, "stationarity {j}: {r}");
+            }
+            assert!((sol.lambda[0] - 1.0).abs() < 1e-7);
+            assert!((sol.lambda[1] - 0.4).abs() < 1e-7);
+            assert!(sol.nu[1].abs() < 1e-7);
+        });
     }
 
     #[test]

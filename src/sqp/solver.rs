@@ -187,7 +187,6 @@ struct Prediction {
     /// `MAX_PREDICTION_SKIP`) skip the prediction, so a solve whose active set keeps
     /// changing (Goddard's singular arc) pays for few failed tries.
     failures: u32,
-    tries: usize,
     hits: usize,
 }
 
@@ -217,7 +216,6 @@ impl Qps {
             if prediction.skip > 0 {
                 prediction.skip -= 1;
             } else {
-                prediction.tries += 1;
                 let predicted = self.normal.solve_predicted(
                     data,
                     bounds,
@@ -544,7 +542,6 @@ pub fn solve_from(
             kept: KeptSolver::default(),
             skip: 0,
             failures: 0,
-            tries: 0,
             hits: 0,
         },
     };

@@ -244,43 +244,11 @@ impl QpLayout {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{QpBounds, QpData, QpLayout, QpOptions};
+    use super::super::tests::{options, small_qp};
+    use super::super::{QpBounds, QpData, QpLayout};
     use super::KeptSolver;
     use crate::nlp::CscPattern;
     use clarabel::solver::SolverStatus;
-
-    fn options() -> QpOptions {
-        QpOptions {
-            max_iterations: 200,
-            tolerance: 1e-10,
-            time_limit: f64::INFINITY,
-        }
-    }
-
-    /// min 1/2 (d0^2 + d1^2) - 2 d0 - d1 s.t. d0 + d1 = 1 (row 0), d0 - d1 <= 0.2 (row 1),
-    /// d1 <= 0.5 (bound): d = (0.6, 0.4) with row 1 active, lambda = (1, 0.4), nu = 0 (the
-    /// same QP as qp.rs's closed-form test). NonnegativeCone rows: row 1's upper side, then
-    /// d1's upper bound.
-    fn small_qp(solve: impl Fn(&QpLayout, &QpData<'_>, &QpBounds<'_>)) {
-        let pattern = CscPattern::from_triplets(2, 2, &[(0, 0), (0, 1), (1, 0), (1, 1)]);
-        let bounds = QpBounds {
-            x_lower: &[f64::NEG_INFINITY, f64::NEG_INFINITY],
-            x_upper: &[f64::INFINITY, 0.5],
-            g_lower: &[1.0, f64::NEG_INFINITY],
-            g_upper: &[1.0, 0.2],
-        };
-        let layout = QpLayout::new(&pattern, &bounds, &[0..2], false);
-        let data = QpData {
-            x: &[0.0, 0.0],
-            constraint_constant: &[0.0, 0.0],
-            jac_values: &[1.0, 1.0, 1.0, -1.0],
-            gradient: &[-2.0, -1.0],
-            hessian_upper: &[1.0, 0.0, 1.0],
-            slack_weight: 0.0,
-            augmentation: 0.0,
-        };
-        solve(&layout, &data, &bounds);
-    }
 
     fn assert_kkt_point(sol: &super::QpSolution) {
         assert_eq!(sol.status, SolverStatus::Solved);
