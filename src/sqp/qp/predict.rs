@@ -12,15 +12,17 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// Equality-constrained solves one prediction may take (the first guess and its
-/// corrections). Delta III's late QPs need two; Goddard's degenerate ones cycle, and each
-/// round costs a factorisation.
+/// corrections). Goddard's degenerate sets and Delta III's need two or three; each round
+/// costs a factorisation.
 const ROUNDS: usize = 4;
 
 /// Rows leave a prediction when their multiplier is below this fraction of the most
 /// negative one (and below the tolerance). In a degenerate set only the clearly wrong rows
-/// leave at first: Goddard's mass bounds (multipliers about -1e-3), redundant beside the
-/// final mass, and not the thrust bounds beside them (-5e-6), which the next round's
-/// unique multipliers find right.
+/// leave at first. On Goddard's coast the thrust's lower bounds and the mass's lower bounds
+/// fix the same thing (mass cannot fall below 0.6 nor rise, so thrust is 0); the equality
+/// QP splits their multipliers with wrong signs, about -1e-3 on the thrust bounds and -5e-6
+/// on the mass bounds. The thrust bounds leave, and with the mass bounds alone the next
+/// round's multipliers are unique and right; both leaving freed thrust and mass and cycled.
 const LEAVE_FRACTION: f64 = 0.1;
 
 /// Interior-point iterations an equality-constrained solve may take. A well-posed one needs
@@ -185,16 +187,16 @@ impl QpLayout {
 
         // The full QP's KKT conditions. Stationarity and the kept rows hold by the reduced
         // solve; left to test are the dropped rows (A x <= b) and the kept inequality rows'
-        // multipliers (z >= 0), at Clarabel's own relative tolerance.
+        // multipliers (z >= 0).
         let mut ax = vec![0.0; self.n_rows];
         for j in 0..n {
             for k in self.a_col_ptr[j]..self.a_col_ptr[j + 1] {
                 ax[self.a_row_idx[k]] += a_values[k] * sol.x[j];
             }
         }
-        // Absolute in the primal: b holds distances to far bounds, and a row accepted
-        // violated by options.tolerance x |b| left 3e-10 in the brachistochrone's
-        // constraints after the step (the interior-point QP leaves 2e-13).
+        // Absolute in the primal (the rows are scaled): b also holds distances to far
+        // bounds, and a tolerance relative to |b| would accept a row violated by more than
+        // the feasibility tolerance. Relative to the gradient in the dual.
         let primal_tol = options.tolerance;
         let dual_tol = options.tolerance * inf_norm(data.gradient).max(1.0);
         let most_negative = (self.n_zero_rows..self.n_rows)
@@ -206,8 +208,8 @@ impl QpLayout {
         let violated = |r: usize| kept_as[r].is_none() && b[r] - ax[r] < -primal_tol;
         let inequalities = self.n_zero_rows..self.n_rows;
         if inequalities.clone().any(wrong_sign) {
-            // Removing first: a degenerate set (Delta III's control bounds beside the unit
-            // path rows) sheds its wrong-signed rows, and the next round tests the rest.
+            // Removing first: a degenerate set (Goddard's, LEAVE_FRACTION) sheds its clearly
+            // wrong-signed rows, and the next round tests the rest.
             let next = inequalities.map(|r| kept_as[r].is_some() && !leaves(r));
             return Some(Round::Corrected(next.collect()));
         }
