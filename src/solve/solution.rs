@@ -120,6 +120,22 @@ pub fn infeasibility_report(outcome: &MissionOutcome, sources: &SourceMap) -> St
     text
 }
 
+/// One `Series` per named quantity; `values(i)` gives the samples of the i-th (a unit-less
+/// quantity reports its unit as `1`).
+fn series(names: &[String], units: &[String], values: impl Fn(usize) -> Vec<f64>) -> Vec<Series> {
+    names
+        .iter()
+        .zip(units)
+        .enumerate()
+        .map(|(i, (n, u))| Series {
+            name: n.clone(),
+            unit: if u.is_empty() { "1".into() } else { u.clone() },
+            display: None,
+            values: values(i),
+        })
+        .collect()
+}
+
 fn phase_solutions(
     program: &Program,
     plan: &Plan,
@@ -131,25 +147,6 @@ fn phase_solutions(
         let phase = &program.phases[p.phase];
         let (t0, duration) = (p.t0.eval(x), p.duration.eval(x));
         let traj = &samples[pi];
-        let series = |names: &[String],
-                      units: &[String],
-                      pick: &dyn Fn(&TrajectoryPoint) -> &Vec<f64>|
-         -> Vec<Series> {
-            names
-                .iter()
-                .enumerate()
-                .map(|(i, n)| Series {
-                    name: n.clone(),
-                    unit: if units[i].is_empty() {
-                        "1".into()
-                    } else {
-                        units[i].clone()
-                    },
-                    display: None,
-                    values: traj.iter().map(|pt| pick(pt)[i]).collect(),
-                })
-                .collect()
-        };
         let control_knots = p
             .controls
             .iter()
@@ -183,8 +180,12 @@ fn phase_solutions(
             t_start: t0,
             t_end: t0 + duration,
             times: traj.iter().map(|pt| t0 + pt.0 * duration).collect(),
-            states: series(&p.state_names, &p.state_units, &|pt| &pt.1),
-            controls: series(&p.control_names, &p.control_units, &|pt| &pt.2),
+            states: series(&p.state_names, &p.state_units, |i| {
+                traj.iter().map(|pt| pt.1[i]).collect()
+            }),
+            controls: series(&p.control_names, &p.control_units, |i| {
+                traj.iter().map(|pt| pt.2[i]).collect()
+            }),
             nodes: NodeValues {
                 tau: p.node_tau.clone(),
                 states: p
@@ -391,22 +392,6 @@ pub fn simulated_phases(
         .map(|s| {
             let p = &plan.phases[s.plan_index];
             let phase = &program.phases[p.phase];
-            let series = |names: &[String], units: &[String], rows: &[Vec<f64>]| -> Vec<Series> {
-                names
-                    .iter()
-                    .enumerate()
-                    .map(|(i, n)| Series {
-                        name: n.clone(),
-                        unit: if units[i].is_empty() {
-                            "1".into()
-                        } else {
-                            units[i].clone()
-                        },
-                        display: None,
-                        values: rows.iter().map(|r| r[i]).collect(),
-                    })
-                    .collect()
-            };
             PhaseSolution {
                 name: p.name.clone(),
                 model: p.model.clone(),
@@ -418,8 +403,12 @@ pub fn simulated_phases(
                 t_start: s.times.first().copied().unwrap_or(0.0),
                 t_end: s.times.last().copied().unwrap_or(0.0),
                 times: s.times.clone(),
-                states: series(&p.state_names, &p.state_units, &s.states),
-                controls: series(&p.control_names, &p.control_units, &s.controls),
+                states: series(&p.state_names, &p.state_units, |i| {
+                    s.states.iter().map(|r| r[i]).collect()
+                }),
+                controls: series(&p.control_names, &p.control_units, |i| {
+                    s.controls.iter().map(|r| r[i]).collect()
+                }),
                 nodes: NodeValues::default(),
                 control_knots: Vec::new(),
             }

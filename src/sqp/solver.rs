@@ -413,6 +413,32 @@ struct State {
     nu: Vec<f64>,
 }
 
+impl State {
+    /// The functions and derivatives at scaled `x`, with these multipliers: a point the
+    /// solver moves to outside its line search (a correction, a restoration, an escape).
+    fn at(
+        problem: &mut ScaledNlp<'_>,
+        x: Vec<f64>,
+        lambda: Vec<f64>,
+        nu: Vec<f64>,
+    ) -> Result<State, crate::nlp::EvalError> {
+        let mut g = vec![0.0; problem.n_cons];
+        let f = problem.eval_functions(&x, &mut g)?;
+        let mut grad = vec![0.0; problem.n_vars];
+        let mut jac = vec![0.0; problem.pattern.nnz()];
+        problem.eval_derivatives(&x, &mut grad, &mut jac)?;
+        Ok(State {
+            x,
+            f,
+            g,
+            grad,
+            jac,
+            lambda,
+            nu,
+        })
+    }
+}
+
 /// Solves the NLP from `start` (or the NLP's initial point), logging to `log`.
 pub fn solve_from(
     nlp: &mut dyn Nlp,
@@ -1701,20 +1727,7 @@ fn final_correction(
     let x: Vec<f64> = (0..n)
         .map(|j| (state.x[j] + sol.step[j]).clamp(bounds.x_lower[j], bounds.x_upper[j]))
         .collect();
-    let mut g = vec![0.0; state.g.len()];
-    let f = problem.eval_functions(&x, &mut g).ok()?;
-    let mut grad = vec![0.0; n];
-    let mut jac = vec![0.0; state.jac.len()];
-    problem.eval_derivatives(&x, &mut grad, &mut jac).ok()?;
-    let corrected = State {
-        x,
-        f,
-        g,
-        grad,
-        jac,
-        lambda: sol.lambda,
-        nu: sol.nu,
-    };
+    let corrected = State::at(problem, x, sol.lambda, sol.nu).ok()?;
     let (kkt_bounds, kkt_view) = kkt;
     let before = measure(state, kkt_bounds, kkt_view, work);
     let after = measure(&corrected, kkt_bounds, kkt_view, work);

@@ -57,25 +57,6 @@ fn theta(g: &[f64], bounds: &QpBounds<'_>) -> (f64, f64) {
     violation(g, bounds.g_lower, bounds.g_upper)
 }
 
-/// Evaluates functions and derivatives at `x` (scaled); multipliers start at zero.
-fn state_at(problem: &mut ScaledNlp<'_>, x: Vec<f64>, m: usize) -> Result<State, EvalError> {
-    let n = x.len();
-    let mut g = vec![0.0; m];
-    let f = problem.eval_functions(&x, &mut g)?;
-    let mut grad = vec![0.0; n];
-    let mut jac = vec![0.0; problem.pattern.nnz()];
-    problem.eval_derivatives(&x, &mut grad, &mut jac)?;
-    Ok(State {
-        x,
-        f,
-        g,
-        grad,
-        jac,
-        lambda: vec![0.0; m],
-        nu: vec![0.0; n],
-    })
-}
-
 /// The k-th probe around `x`: each variable moved by `PROBE_SIZE` of its size, with signs
 /// alternating by index (k = 0), the opposite (k = 1), or all positive (k = 2), kept in the box.
 fn probe(x: &[f64], k: usize, bounds: &QpBounds<'_>) -> Vec<f64> {
@@ -188,7 +169,7 @@ pub(super) fn restore(
                 iterations: iteration,
             };
         };
-        match state_at(problem, x, m) {
+        match State::at(problem, x, vec![0.0; m], vec![0.0; n]) {
             Ok(s) => state = s,
             Err(e) => {
                 return Restoration {

@@ -295,18 +295,7 @@ fn escape(
                     phi < phi_0 - FLAT_DECREASE * phi_0.abs().max(1.0)
                 };
                 if enough {
-                    let mut grad = vec![0.0; n];
-                    let mut jac = vec![0.0; problem.pattern.nnz()];
-                    problem.eval_derivatives(&x, &mut grad, &mut jac).ok()?;
-                    return Some(State {
-                        x,
-                        f,
-                        g,
-                        grad,
-                        jac,
-                        lambda: state.lambda.clone(),
-                        nu: state.nu.clone(),
-                    });
+                    return State::at(problem, x, state.lambda.clone(), state.nu.clone()).ok();
                 }
             }
             alpha *= 0.5;
