@@ -43,8 +43,7 @@ fn main() {
 /// Writes lat [deg], lon [deg], distance [m] at the coast field's grid points in the window
 /// (row-major, latitude outer): the values of our interpolant there, i.e. the field's samples.
 fn write_coast_table(file: &str, lat: [f64; 2], lon: [f64; 2]) {
-    let options = ocp::cli::options_from_env();
-    let bytes = match ocp::check::stdlib::read(&options.stdlib, "data/coast_field.bin") {
+    let bytes = match ocp::World::stdlib(&ocp::FsWorld::from_env(), "data/coast_field.bin") {
         Some(Ok(b)) => b,
         _ => fail("cannot read stdlib/data/coast_field.bin"),
     };

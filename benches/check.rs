@@ -1,8 +1,7 @@
 //! Time of `check` on the largest mission in models/ (target: under 20 ms).
 //! Run with `cargo bench --bench check`.
 
-use ocp::check::{self, CheckOptions, StdlibSource};
-use ocp::diag::SourceMap;
+use ocp::{FsWorld, Session};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -25,15 +24,11 @@ fn main() {
         eprintln!("no missions in models/");
         std::process::exit(1);
     };
-    let options = CheckOptions {
-        stdlib: StdlibSource::Embedded,
-    };
     let runs = 50;
     let mut times = Vec::with_capacity(runs);
     for _ in 0..runs {
         let start = Instant::now();
-        let mut sources = SourceMap::new();
-        let result = check::check_file(&largest, &options, &mut sources);
+        let result = Session::new(FsWorld::default()).check(&largest);
         times.push(start.elapsed().as_secs_f64() * 1e3);
         if result.is_err() {
             eprintln!("{} does not check clean", largest.display());

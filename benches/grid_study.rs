@@ -8,9 +8,7 @@
 //! Run with `cargo bench --bench grid_study` (default N = 20 50 100 200; `-- 20 50` for
 //! others, `-- goddard` or `-- delta3` for one mission).
 
-use ocp::check::check_source;
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, SolveConfig};
+use ocp::Session;
 use std::path::Path;
 use std::time::Instant;
 
@@ -66,8 +64,6 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average (1, 5, 15 min): {}", load.trim());
     println!();
-    let options = ocp::cli::options_from_env();
-    let library = ocp::cli::builtin_library(&options).expect("the stdlib loads");
     println!("| mission | N | status | iterations | objective | published | rel. error | verification | wall [s] | CPU [s] |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let missions: [(&str, f64, Split); 2] = [
@@ -87,13 +83,13 @@ fn main() {
             };
             let start = Instant::now();
             let cpu_start = thread_cpu_time();
-            let mut sources = SourceMap::new();
-            let Ok(program) = check_source(&path, &text, &options, &mut sources) else {
+            let mut session = Session::from_env();
+            let Ok(mission) = session.check_source(&path, &text) else {
                 println!("| {stem} | {n} | does not check | | | | | | | |");
                 continue;
             };
-            let config = SolveConfig::from_program(&program).expect("valid settings");
-            let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink());
+            let config = session.config(&mission).expect("valid settings");
+            let outcome = session.solve(&mission, &config, None, &mut std::io::sink());
             let (cpu, wall) = (thread_cpu_time() - cpu_start, start.elapsed().as_secs_f64());
             match outcome {
                 Ok(o) => println!(

@@ -11,9 +11,7 @@
 //! (docs/performance.md). The load average is printed first: on a shared machine it matters
 //! more than repetition.
 
-use ocp::check::check_file;
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, SolveConfig};
+use ocp::Session;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -70,8 +68,6 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average (1, 5, 15 min): {}", load.trim());
     println!();
-    let library =
-        ocp::cli::builtin_library(&ocp::cli::options_from_env()).expect("the stdlib loads");
     println!("| mission | status | iterations | integrations | wall [s] | CPU [s] | QP [s] | QPs (predicted) | QP iterations | evaluation [s] | verification | objective | published | rel. error |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (stem, published, source) in MISSIONS {
@@ -86,21 +82,21 @@ fn main() {
         for _ in 0..repeats {
             let start = Instant::now();
             let cpu_start = thread_cpu_time();
-            let mut sources = SourceMap::new();
-            let program = match check_file(&path, &ocp::cli::options_from_env(), &mut sources) {
-                Ok(p) => p,
+            let mut session = Session::from_env();
+            let mission = match session.check(&path) {
+                Ok(m) => m,
                 Err(_) => {
                     println!("| {stem} | does not check | | | | | | | | | | | | |");
                     break;
                 }
             };
-            let mut config = SolveConfig::from_program(&program).expect("valid settings");
+            let mut config = session.config(&mission).expect("valid settings");
             for item in overrides.split_whitespace() {
                 config
-                    .set_from_text(&program, item)
+                    .set_from_text(&mission.program, item)
                     .expect("OCP_BENCH_SET holds valid key=value settings");
             }
-            let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink());
+            let outcome = session.solve(&mission, &config, None, &mut std::io::sink());
             cpus.push(thread_cpu_time() - cpu_start);
             walls.push(start.elapsed().as_secs_f64());
             if let Ok(o) = &outcome {

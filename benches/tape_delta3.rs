@@ -10,8 +10,6 @@
 #[path = "../tests/tape_common/mod.rs"]
 mod tape_common;
 
-use ocp::check::{check_file, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::lower::lower_model_rhs;
 use ocp::tape::{JacobianStrategy, Tape, TapeWorkspace};
 use std::hint::black_box;
@@ -44,9 +42,8 @@ fn time_per_call(rounds: usize, mut f: impl FnMut(usize)) -> f64 {
 /// `delta3_point()` (states, controls, then thrust and mass flow as arguments).
 fn lowered_delta3() -> (Tape, Vec<f64>, usize) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/classic/delta3.ocp");
-    let mut sources = SourceMap::new();
-    let program = match check_file(&root, &CheckOptions::default(), &mut sources) {
-        Ok(program) => program,
+    let program = match ocp::Session::new(ocp::FsWorld::default()).check(&root) {
+        Ok(mission) => mission.program,
         Err(diagnostics) => panic!("delta3.ocp does not check: {diagnostics:?}"),
     };
     let id = program

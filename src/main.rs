@@ -1,5 +1,8 @@
-//! The `ocp` binary: a thin wrapper over `ocp::cli`, which owns argument parsing and exit codes.
+//! The `ocp` binary: the command line (`cli`, private to the binary) over the library's
+//! `Session`.
+
+mod cli;
 
 fn main() {
-    std::process::exit(ocp::cli::main());
+    std::process::exit(cli::main());
 }

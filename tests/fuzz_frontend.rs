@@ -20,8 +20,9 @@
 //! every 1000 cases; it stops after `OCP_FUZZ_LONG_CASES` cases or `OCP_FUZZ_SECONDS` seconds. A crash found there becomes
 //! a `tests/ui/` case once fixed.
 
-use ocp::check::{self, CheckOptions, StdlibSource};
 use ocp::diag::{Diagnostic, SourceMap};
+use ocp::world::StdlibSource;
+use ocp::{FsWorld, Session};
 use proptest::prelude::*;
 use proptest::test_runner::{RngAlgorithm, TestRng};
 use std::path::{Path, PathBuf};
@@ -31,17 +32,15 @@ fn base() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn options() -> CheckOptions {
-    CheckOptions {
-        stdlib: StdlibSource::Dir(base().join("stdlib")),
-    }
+/// A session over the stdlib of this checkout.
+fn session() -> Session {
+    Session::new(FsWorld::new(StdlibSource::Dir(base().join("stdlib"))))
 }
 
+/// The builtins, shared by every case: the coast field is decoded once.
 fn library() -> &'static ocp::builtins::BuiltinLibrary {
-    static LIBRARY: OnceLock<ocp::builtins::BuiltinLibrary> = OnceLock::new();
-    LIBRARY.get_or_init(|| {
-        ocp::cli::builtin_library(&options()).expect("the stdlib's coast field loads")
-    })
+    static SESSION: OnceLock<Session> = OnceLock::new();
+    SESSION.get_or_init(session).library()
 }
 
 /// Every `.ocp` file under the seed folders (recursively), sorted by path.
@@ -342,21 +341,22 @@ fn check_diagnostics(sources: &SourceMap, diags: &[Diagnostic]) -> Result<(), St
 /// The whole front end on one text: check, then lower every model and assemble the mission.
 /// `Ok(true)` when the text checked (and so reached the tapes).
 fn run_front_end(path: &Path, text: &str) -> Result<bool, String> {
-    let mut sources = SourceMap::new();
-    let program = match check::check_source(path, text, &options(), &mut sources) {
-        Ok(p) => p,
-        Err(diags) => return check_diagnostics(&sources, &diags).map(|()| false),
+    let mut session = session();
+    let program = match session.check_source(path, text) {
+        Ok(m) => m.program,
+        Err(diags) => return check_diagnostics(session.sources(), &diags).map(|()| false),
     };
+    let sources = session.sources();
     let library = library();
     for model in 0..program.models.len() {
         if let Err(d) = ocp::lower::lower_model_rhs(&program, model, library) {
-            check_diagnostics(&sources, &[d])?;
+            check_diagnostics(sources, &[d])?;
         }
     }
     if !program.phases.is_empty() {
         let options = ocp::transcribe::TranscribeOptions::default();
         if let Err(d) = ocp::transcribe::assemble(&program, library, &options) {
-            check_diagnostics(&sources, &[d])?;
+            check_diagnostics(sources, &[d])?;
         }
     }
     Ok(true)
@@ -417,13 +417,9 @@ fn the_valid_seeds_check_clean() {
         .collect();
     assert!(valid.len() >= 20, "models/ and stdlib/ hold the missions");
     for (path, text) in valid {
-        let mut sources = SourceMap::new();
-        if let Err(d) = check::check_source(path, text, &options(), &mut sources) {
-            panic!(
-                "{}:\n{}",
-                path.display(),
-                ocp::diag::render_plain(&sources, &d)
-            );
+        let mut session = session();
+        if let Err(d) = session.check_source(path, text) {
+            panic!("{}:\n{}", path.display(), session.render(&d));
         }
     }
 }

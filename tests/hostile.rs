@@ -2,19 +2,24 @@
 //! directory and oversized inputs all end in a clear diagnostic, never a crash; a copy of a
 //! mission under another name checks exactly like the original.
 
-use ocp::check::{self, CheckOptions, StdlibSource};
-use ocp::diag::SourceMap;
+use ocp::world::StdlibSource;
+use ocp::{FsWorld, Program, Session};
 use std::path::{Path, PathBuf};
 
-fn options() -> CheckOptions {
-    CheckOptions {
-        stdlib: StdlibSource::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib")),
-    }
+/// A session over the stdlib of this checkout.
+fn session() -> Session {
+    let stdlib = Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib");
+    Session::new(FsWorld::new(StdlibSource::Dir(stdlib)))
 }
 
-fn check_text(text: &str) -> Result<ocp::ir::Program, Vec<ocp::diag::Diagnostic>> {
-    let mut sources = SourceMap::new();
-    check::check_source(Path::new("hostile.ocp"), text, &options(), &mut sources)
+fn check_text(text: &str) -> Result<Program, Vec<ocp::diag::Diagnostic>> {
+    session()
+        .check_source(Path::new("hostile.ocp"), text)
+        .map(|m| m.program)
+}
+
+fn check_file(path: &Path) -> Result<Program, Vec<ocp::diag::Diagnostic>> {
+    session().check(path).map(|m| m.program)
 }
 
 fn codes(text: &str) -> Vec<&'static str> {
@@ -66,7 +71,7 @@ fn long_prefix_and_power_chains_are_nested_too_deeply() {
 
 #[test]
 fn nesting_just_under_the_limit_checks() {
-    let depth = ocp::syntax::MAX_NESTING - 2;
+    let depth = ocp::MAX_NESTING - 2;
     let text = format!("const x = {}1{}\n", "(".repeat(depth), ")".repeat(depth));
     let program = check_text(&text).expect("checks");
     assert_eq!(program.consts[0].value, 1.0);
@@ -112,8 +117,7 @@ fn empty_binary_and_non_utf8_files() {
     for (name, bytes, code) in cases {
         let path = dir.join(name);
         std::fs::write(&path, bytes).expect("write");
-        let mut sources = SourceMap::new();
-        let diags = check::check_file(&path, &options(), &mut sources).expect_err(name);
+        let diags = check_file(&path).expect_err(name);
         assert_eq!(
             diags.iter().map(|d| d.code).collect::<Vec<_>>(),
             vec![code],
@@ -127,17 +131,15 @@ fn empty_binary_and_non_utf8_files() {
 #[test]
 fn missing_file_directory_and_oversized_file() {
     let dir = temp_dir("paths");
-    let mut sources = SourceMap::new();
-    let missing =
-        check::check_file(&dir.join("nope.ocp"), &options(), &mut sources).expect_err("missing");
+    let missing = check_file(&dir.join("nope.ocp")).expect_err("missing");
     assert_eq!(missing[0].code, "E0904");
-    let directory = check::check_file(&dir, &options(), &mut sources).expect_err("directory");
+    let directory = check_file(&dir).expect_err("directory");
     assert_eq!(directory[0].code, "E0905");
     let big = dir.join("big.ocp");
     let line = "// padding padding padding padding padding padding padding padding padding\n";
     let text = line.repeat((17 * 1024 * 1024) / line.len());
     std::fs::write(&big, text).expect("write");
-    let large = check::check_file(&big, &options(), &mut sources).expect_err("too large");
+    let large = check_file(&big).expect_err("too large");
     assert_eq!(large[0].code, "E0907");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -167,10 +169,8 @@ fn a_copy_under_another_name_checks_the_same() {
             original.file_name().and_then(|n| n.to_str()).unwrap_or("x")
         ));
         std::fs::write(&copy, &text).expect("write copy");
-        let mut s1 = SourceMap::new();
-        let mut s2 = SourceMap::new();
-        let a = check::check_file(&original, &options(), &mut s1);
-        let b = check::check_file(&copy, &options(), &mut s2);
+        let a = check_file(&original);
+        let b = check_file(&copy);
         std::fs::remove_file(&copy).ok();
         match (a, b) {
             (Ok(pa), Ok(pb)) => assert_eq!(pa, pb, "{}", original.display()),

@@ -2,21 +2,17 @@
 //! graph with continuity and jumps, constraints and outputs. Expected numbers are hand
 //! conversions (1 km = 1000 m, 1 deg = pi/180, 1 kN = 1000 N, 1 h = 3600 s).
 
-use ocp::check::{self, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::ir::{self, Dim, ExprKind, LinkKind, PhasePoint, PhaseVar};
 use std::path::Path;
 
 fn program(text: &str) -> ir::Program {
-    let mut sources = SourceMap::new();
-    match check::check_source(
-        Path::new("ir_test.ocp"),
-        text,
-        &CheckOptions::default(),
-        &mut sources,
-    ) {
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
+    match session
+        .check_source(Path::new("ir_test.ocp"), text)
+        .map(|m| m.program)
+    {
         Ok(p) => p,
-        Err(d) => panic!("{}", ocp::diag::render_plain(&sources, &d)),
+        Err(d) => panic!("{}", session.render(&d)),
     }
 }
 

@@ -4,16 +4,8 @@
 //! snapshotted with insta, and an `// expect: objective VALUE rel TOL` line in the file is
 //! checked against the solution. How to add a mission: docs/testing.md.
 
-use ocp::check::check_file;
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, SolveConfig};
 use std::fmt::Write;
 use std::path::Path;
-
-fn library() -> ocp::builtins::BuiltinLibrary {
-    ocp::cli::builtin_library(&ocp::cli::options_from_env())
-        .expect("the stdlib's coast field loads")
-}
 
 /// `value` to 6 significant digits, stable across platforms.
 fn rounded(value: f64) -> String {
@@ -35,20 +27,18 @@ fn expectation(source: &str) -> Option<(f64, f64)> {
 }
 
 fn run(path: &Path) -> String {
-    let mut sources = SourceMap::new();
-    let program = match check_file(path, &ocp::cli::options_from_env(), &mut sources) {
-        Ok(p) => p,
-        Err(d) => panic!(
-            "{} does not check:\n{}",
-            path.display(),
-            ocp::diag::render_plain(&sources, &d)
-        ),
+    let mut session = ocp::Session::from_env();
+    let mission = match session.check(path) {
+        Ok(m) => m,
+        Err(d) => panic!("{} does not check:\n{}", path.display(), session.render(&d)),
     };
-    let library = library();
-    let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
-    let outcome = solve_mission(&program, &library, &config, None, &mut std::io::sink())
+    let config = session
+        .config(&mission)
+        .expect("the mission's settings are valid");
+    let outcome = session
+        .solve(&mission, &config, None, &mut std::io::sink())
         .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
-    let mut text = ocp::cli::compile_summary(&program, &outcome.shooting);
+    let mut text = ocp::session::compile_summary(&mission.program, &outcome.shooting);
     for s in &outcome.steps {
         let _ = writeln!(
             text,

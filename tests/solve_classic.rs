@@ -1,5 +1,5 @@
 //! Every classic mission solved end to end as a user runs it: check, transcribe and solve
-//! with the mission's own settings and guess (`solve::solve_mission`), then the status, the
+//! with the mission's own settings and guess (`Session::solve`), then the status, the
 //! verification by re-integration and the optimum against its published value.
 //!
 //! Published values and their sources are in each mission's header comment; the tolerances
@@ -8,28 +8,22 @@
 //! linearly (docs/solver.md, "Classic missions"); its objective is still within 1e-5 of the
 //! published one, more than ten times inside its tolerance.
 
-use ocp::check::{check_file, CheckOptions};
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, MissionOutcome, SolveConfig};
 use ocp::sqp::SqpStatus;
+use ocp::MissionOutcome;
 use std::path::Path;
 
 fn solve(path: &str) -> MissionOutcome {
-    let mut sources = SourceMap::new();
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    let program = match check_file(&root, &CheckOptions::default(), &mut sources) {
-        Ok(p) => p,
+    let mission = match session.check(&root) {
+        Ok(m) => m,
         Err(d) => panic!("{path} does not check: {d:?}"),
     };
-    let library = match ocp::builtins::BuiltinLibrary::new(None) {
-        Ok(l) => l,
-        Err(e) => panic!("the built-in library: {e:?}"),
-    };
-    let config = match SolveConfig::from_program(&program) {
+    let config = match session.config(&mission) {
         Ok(c) => c,
         Err(m) => panic!("{path}: settings: {m}"),
     };
-    match solve_mission(&program, &library, &config, None, &mut std::io::sink()) {
+    match session.solve(&mission, &config, None, &mut std::io::sink()) {
         Ok(o) => o,
         Err(d) => panic!("{path} does not transcribe: {d:?}"),
     }

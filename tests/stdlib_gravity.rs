@@ -15,13 +15,13 @@ mod integrate_support;
 
 use integrate_support::{frozen_finite_differences, max_scaled_relative_difference};
 use ocp::builtins::BuiltinLibrary;
-use ocp::check::{check_file, CheckOptions, StdlibSource};
-use ocp::diag::SourceMap;
 use ocp::integrate::{
     Dopri5Settings, Integrator, IntervalRequest, Method, OdeRhs, SensitivityMode,
 };
 use ocp::lower::{lower_model_rhs, ModelInputs};
 use ocp::transcribe::model_rhs::ModelRhs;
+use ocp::world::StdlibSource;
+use ocp::{FsWorld, Session};
 use std::path::{Path, PathBuf};
 
 // Paper Table 2.
@@ -45,15 +45,14 @@ struct Ballistic {
 }
 
 fn ballistic() -> Ballistic {
-    ballistic_with(&CheckOptions::default())
+    ballistic_with(FsWorld::default())
 }
 
-/// The ballistic model of case 1, checked against the stdlib that `options` names.
-fn ballistic_with(options: &CheckOptions) -> Ballistic {
-    let mut sources = SourceMap::new();
+/// The ballistic model of case 1, checked against the stdlib of `world`.
+fn ballistic_with(world: FsWorld) -> Ballistic {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ariane5/case1.ocp");
-    let program = match check_file(&path, options, &mut sources) {
-        Ok(program) => program,
+    let program = match Session::new(world).check(&path) {
+        Ok(mission) => mission.program,
         Err(diagnostics) => panic!("case1 does not check: {diagnostics:?}"),
     };
     let library = BuiltinLibrary::new(None).expect("the atmosphere needs no data");
@@ -497,9 +496,7 @@ fn invariant_drifts(start: &[f64; 7], end: &[f64; 7], period: f64) -> (f64, f64)
 #[test]
 fn without_j2_the_coast_conserves_inertial_energy_and_angular_momentum() {
     let dir = stdlib_without_j2();
-    let mut point_mass = ballistic_with(&CheckOptions {
-        stdlib: StdlibSource::Dir(dir.clone()),
-    });
+    let mut point_mass = ballistic_with(FsWorld::new(StdlibSource::Dir(dir.clone())));
     let (start, end, period) = coast_one_revolution(&mut point_mass);
     let _ = std::fs::remove_dir_all(&dir);
     let (energy_drift, momentum_drift) = invariant_drifts(&start, &end, period);

@@ -5,16 +5,14 @@
 //! docs/sources.md).
 
 use ocp::builtins::BuiltinLibrary;
-use ocp::check::{check_file, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::lower::lower_model_rhs;
 use ocp::tape::TapeWorkspace;
 use std::path::Path;
 
 fn program() -> ocp::ir::Program {
-    let mut sources = SourceMap::new();
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ariane5/case1.ocp");
-    match check_file(&path, &CheckOptions::default(), &mut sources) {
+    match session.check(&path).map(|m| m.program) {
         Ok(program) => program,
         Err(diagnostics) => panic!("case1 does not check: {diagnostics:?}"),
     }

@@ -5,17 +5,15 @@
 
 mod tape_common;
 
-use ocp::check::{check_file, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::lower::lower_model_rhs;
 use ocp::tape::TapeWorkspace;
 use std::path::Path;
 use tape_common::*;
 
 fn program(path: &str) -> ocp::ir::Program {
-    let mut sources = SourceMap::new();
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    match check_file(&root, &CheckOptions::default(), &mut sources) {
+    match session.check(&root).map(|m| m.program) {
         Ok(program) => program,
         Err(diagnostics) => panic!("{path} does not check: {diagnostics:?}"),
     }

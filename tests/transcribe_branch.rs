@@ -8,8 +8,6 @@
 
 mod transcribe_support;
 
-use ocp::check::{check_source, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::ir::{LinkKind, Program};
 use ocp::nlp::Nlp;
 use ocp::solve::verify::verify;
@@ -367,8 +365,10 @@ fn program_with_landing_radius(km: f64) -> Program {
     let line = "const landing_radius = 10 [km]";
     assert!(text.contains(line));
     let text = text.replace(line, &format!("const landing_radius = {km} [km]"));
-    let mut sources = SourceMap::new();
-    check_source(&path, &text, &CheckOptions::default(), &mut sources)
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
+    session
+        .check_source(&path, &text)
+        .map(|m| m.program)
         .unwrap_or_else(|d| panic!("the changed mission does not check: {d:?}"))
 }
 

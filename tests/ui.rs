@@ -2,15 +2,15 @@
 //! diagnostics are snapshotted together with the source (`tests/ui/snapshots/`). Each file
 //! must fail to check (or, for a warning's code, check with that warning), and every error code of `ocp explain` must appear in some snapshot.
 
-use ocp::check::{self, explain, CheckOptions};
-use ocp::diag::{render_plain, SourceMap};
+use ocp::world::StdlibSource;
+use ocp::{FsWorld, Session};
 use std::collections::BTreeSet;
 use std::path::Path;
 
-fn stdlib_options() -> CheckOptions {
-    CheckOptions {
-        stdlib: check::StdlibSource::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib")),
-    }
+/// A session over the stdlib of this checkout.
+fn session() -> Session {
+    let stdlib = Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib");
+    Session::new(FsWorld::new(StdlibSource::Dir(stdlib)))
 }
 
 #[test]
@@ -30,14 +30,13 @@ fn ui_corpus() {
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| {
         for path in &files {
-            let mut sources = SourceMap::new();
-            let diags = match check::check_file_with_warnings(path, &stdlib_options(), &mut sources)
-            {
-                Ok((_, warnings)) if warnings.is_empty() => {
+            let mut session = session();
+            let diags = match session.check(path) {
+                Ok(mission) if mission.warnings.is_empty() => {
                     clean.push(path.display().to_string());
                     continue;
                 }
-                Ok((_, warnings)) => warnings,
+                Ok(mission) => mission.warnings,
                 Err(d) => d,
             };
             for d in &diags {
@@ -54,7 +53,7 @@ fn ui_corpus() {
                     }
                 })
                 .collect();
-            let rendered = render_plain(&sources, &diags);
+            let rendered = session.render(&diags);
             let name = path
                 .file_stem()
                 .and_then(|s| s.to_str())
@@ -68,9 +67,7 @@ fn ui_corpus() {
         "these ui files check clean, but every ui file must give a diagnostic: {clean:?}"
     );
     // E0907 (file too large) is covered by tests/hostile.rs.
-    let missing: Vec<&str> = explain::CODES
-        .iter()
-        .map(|(c, _, _)| *c)
+    let missing: Vec<&str> = ocp::error_codes()
         .filter(|c| !codes_seen.contains(c) && *c != "E0907")
         .collect();
     assert!(missing.is_empty(), "codes without a ui test: {missing:?}");

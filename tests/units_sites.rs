@@ -7,8 +7,6 @@
 //! from `src/ir/mod.rs` and the sites the checker uses from `src/check/`, and fails when one
 //! of them has no row in `ROWS` — a new site cannot go untested.
 
-use ocp::check::check_source;
-use ocp::diag::{render_plain, SourceMap};
 use ocp::ir::{self, eval_const, EvalEnv, Program, UnitSite};
 use std::collections::BTreeSet;
 use std::f64::consts::PI;
@@ -50,17 +48,15 @@ fn plain_mission(phase_body: &str) -> String {
 const TIMES: &str = "  end in [1, 100] guess 5 [s]";
 
 fn check(text: &str) -> Program {
-    let mut sources = SourceMap::new();
-    match check_source(
-        Path::new("tests/inline.ocp"),
-        text,
-        &ocp::cli::options_from_env(),
-        &mut sources,
-    ) {
+    let mut session = ocp::Session::from_env();
+    match session
+        .check_source(Path::new("tests/inline.ocp"), text)
+        .map(|m| m.program)
+    {
         Ok(p) => p,
         Err(d) => panic!(
             "the mission does not check:\n{}\n{text}",
-            render_plain(&sources, &d)
+            session.render(&d)
         ),
     }
 }
@@ -386,18 +382,15 @@ fn ambiguous_numbers_are_errors() {
     ];
     for body in cases {
         let text = plain_mission(body);
-        let mut sources = SourceMap::new();
-        let result = check_source(
-            Path::new("tests/inline.ocp"),
-            &text,
-            &ocp::cli::options_from_env(),
-            &mut sources,
-        );
+        let mut session = ocp::Session::from_env();
+        let result = session
+            .check_source(Path::new("tests/inline.ocp"), &text)
+            .map(|m| m.program);
         let diags = result.expect_err(body);
         assert!(
             diags.iter().any(|d| d.code == "E0309"),
             "{body}: {}",
-            render_plain(&sources, &diags)
+            session.render(&diags)
         );
     }
     // Zero needs no unit, and a unit removes the ambiguity.

@@ -7,12 +7,10 @@
 //! verification, the objective and the mission's headline output as one JSON line; the parent
 //! prints a Markdown table, preceded by the load average.
 //!
-//! This module must not hold solver logic: it only drives `solve_mission` and measures it. It
+//! This module must not hold solver logic: it only drives `Session::solve` and measures it. It
 //! lives in a folder (`benches/common/mod.rs`) so that Cargo does not take it for a bench.
 
-use ocp::check::check_file;
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, SolveConfig};
+use ocp::Session;
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
@@ -92,19 +90,14 @@ pub fn main_with(missions: &[&str], args: &[String]) {
 fn child(stem: &str) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("models/ariane5/{stem}.ocp"));
     let start = Instant::now();
-    let options = ocp::cli::options_from_env();
-    let library = match ocp::cli::builtin_library(&options) {
-        Ok(l) => l,
-        Err(e) => fail(&format!("the stdlib does not load: {e:?}")),
-    };
-    let mut sources = SourceMap::new();
-    let Ok(program) = check_file(&path, &options, &mut sources) else {
+    let mut session = Session::from_env();
+    let Ok(mission) = session.check(&path) else {
         fail("does not check")
     };
-    let Ok(config) = SolveConfig::from_program(&program) else {
+    let Ok(config) = session.config(&mission) else {
         fail("invalid settings")
     };
-    let outcome = match solve_mission(&program, &library, &config, None, &mut std::io::sink()) {
+    let outcome = match session.solve(&mission, &config, None, &mut std::io::sink()) {
         Ok(o) => o,
         Err(_) => fail("solve failed"),
     };

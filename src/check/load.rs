@@ -1,20 +1,18 @@
-//! Reading input files: the checks that turn a path into source text or a clear E09xx
-//! diagnostic (missing, directory, empty, binary, non-UTF-8, too large).
+//! Reading input files: the checks that turn a path (read through the `World`) into source
+//! text or a clear E09xx diagnostic (missing, directory, empty, binary, non-UTF-8, too large).
 
 use crate::diag::{Diagnostic, Span};
+use crate::world::{ReadError, World, MAX_FILE_BYTES};
 use std::path::Path;
 
-/// Files larger than this are refused (spans are `u32` byte offsets; no mission is near it).
-pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
-
-/// Reads a file from disk. `at` is where the file was named (an import), or `DUMMY` for a
-/// file named on the command line.
-pub fn read_disk(path: &Path, at: Span) -> Result<String, Diagnostic> {
+/// Reads a file through the world. `at` is where the file was named (an import), or `DUMMY`
+/// for a file named on the command line.
+pub fn read(world: &dyn World, path: &Path, at: Span) -> Result<String, Diagnostic> {
     let shown = path.display();
-    let meta =
-        match std::fs::metadata(path) {
-            Ok(m) => m,
-            Err(_) => return Err(located(
+    let bytes =
+        match world.read(path) {
+            Ok(bytes) => bytes,
+            Err(ReadError::NotFound) => return Err(located(
                 Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
                 at,
                 "no such file",
@@ -22,33 +20,30 @@ pub fn read_disk(path: &Path, at: Span) -> Result<String, Diagnostic> {
             .with_help(
                 "check the path; relative imports are resolved from the importing file's folder",
             )),
+            Err(ReadError::Directory) => {
+                return Err(located(
+                    Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
+                    at,
+                    "a directory",
+                )
+                .with_help("name a `.ocp` file"))
+            }
+            Err(ReadError::TooLarge(len)) => {
+                return Err(located(
+                    Diagnostic::error("E0907", format!("`{shown}` is too large ({len} bytes)")),
+                    at,
+                    "too large",
+                )
+                .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")))
+            }
+            Err(ReadError::Io(e)) => {
+                return Err(located(
+                    Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
+                    at,
+                    "cannot be read",
+                ))
+            }
         };
-    if meta.is_dir() {
-        return Err(located(
-            Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
-            at,
-            "a directory",
-        )
-        .with_help("name a `.ocp` file"));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(located(
-            Diagnostic::error(
-                "E0907",
-                format!("`{shown}` is too large ({} bytes)", meta.len()),
-            ),
-            at,
-            "too large",
-        )
-        .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")));
-    }
-    let bytes = std::fs::read(path).map_err(|e| {
-        located(
-            Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
-            at,
-            "cannot be read",
-        )
-    })?;
     decode(&shown.to_string(), bytes, at)
 }
 

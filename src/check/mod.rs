@@ -13,64 +13,37 @@ mod items;
 mod load;
 mod mission;
 mod phases;
-pub mod stdlib;
 mod suggest;
 mod tables;
 mod units;
 
-pub use stdlib::StdlibSource;
-
 use crate::diag::{Diagnostic, Diagnostics, FileId, SourceMap, Span};
 use crate::ir::{self, Program};
 use crate::syntax::{self, ast};
+use crate::world::World;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
-/// Options of a check.
-#[derive(Clone, Debug, Default)]
-pub struct CheckOptions {
-    pub stdlib: StdlibSource,
-}
-
 /// Checks the mission in `path` (and everything it imports). Files are added to `sources`
-/// so that the caller can render the diagnostics. Returns the IR only when there is no error
-/// (warnings are dropped; see [`check_file_with_warnings`]).
+/// so that the caller can render the diagnostics. Returns the IR and the warnings (a guess
+/// projected into its bounds, a control without bounds, a statement continued on a line that
+/// starts with `-`) only when there is no error.
 pub fn check_file(
     path: &Path,
-    options: &CheckOptions,
-    sources: &mut SourceMap,
-) -> Result<Program, Diagnostics> {
-    check_file_with_warnings(path, options, sources).map(|(p, _)| p)
-}
-
-/// As [`check_file`], with the warnings of a clean check (a guess projected into its bounds,
-/// a control without bounds, a statement continued on a line that starts with `-`).
-pub fn check_file_with_warnings(
-    path: &Path,
-    options: &CheckOptions,
+    world: &dyn World,
     sources: &mut SourceMap,
 ) -> Result<(Program, Diagnostics), Diagnostics> {
-    let text = load::read_disk(path, Span::DUMMY).map_err(|d| vec![d])?;
+    let text = load::read(world, path, Span::DUMMY).map_err(|d| vec![d])?;
     let origin = Origin::Disk(path.to_path_buf());
-    check_text(origin, path.display().to_string(), text, options, sources)
+    check_text(origin, path.display().to_string(), text, world, sources)
 }
 
 /// Checks source text as if it were a file at `path` (relative imports resolve beside it).
 pub fn check_source(
     path: &Path,
     text: &str,
-    options: &CheckOptions,
-    sources: &mut SourceMap,
-) -> Result<Program, Diagnostics> {
-    check_source_with_warnings(path, text, options, sources).map(|(p, _)| p)
-}
-
-/// As [`check_source`], with the warnings of a clean check.
-pub fn check_source_with_warnings(
-    path: &Path,
-    text: &str,
-    options: &CheckOptions,
+    world: &dyn World,
     sources: &mut SourceMap,
 ) -> Result<(Program, Diagnostics), Diagnostics> {
     let text = load::decode(
@@ -83,7 +56,7 @@ pub fn check_source_with_warnings(
         Origin::Disk(path.to_path_buf()),
         path.display().to_string(),
         text,
-        options,
+        world,
         sources,
     )
 }
@@ -92,10 +65,10 @@ fn check_text(
     origin: Origin,
     name: String,
     text: String,
-    options: &CheckOptions,
+    world: &dyn World,
     sources: &mut SourceMap,
 ) -> Result<(Program, Diagnostics), Diagnostics> {
-    let mut checker = Checker::new(options, sources);
+    let mut checker = Checker::new(world, sources);
     let file = checker.sources.add(name, text);
     let root = checker.load_module(origin, file);
     checker.check_all(root);
@@ -219,7 +192,7 @@ pub(crate) struct ModelSlot {
 }
 
 pub(crate) struct Checker<'a> {
-    pub options: &'a CheckOptions,
+    pub world: &'a dyn World,
     pub sources: &'a mut SourceMap,
     pub diags: Diagnostics,
     pub modules: Vec<Module>,
@@ -243,9 +216,9 @@ pub(crate) struct Checker<'a> {
 }
 
 impl<'a> Checker<'a> {
-    fn new(options: &'a CheckOptions, sources: &'a mut SourceMap) -> Checker<'a> {
+    fn new(world: &'a dyn World, sources: &'a mut SourceMap) -> Checker<'a> {
         Checker {
-            options,
+            world,
             sources,
             diags: Vec::new(),
             modules: Vec::new(),
@@ -481,8 +454,8 @@ impl<'a> Checker<'a> {
         module: &ast::ModuleRef,
     ) -> Option<String> {
         let result = match target {
-            Origin::Disk(path) => load::read_disk(path, span),
-            Origin::Stdlib(rel) => match stdlib::read(&self.options.stdlib, rel) {
+            Origin::Disk(path) => load::read(self.world, path, span),
+            Origin::Stdlib(rel) => match self.world.stdlib(rel) {
                 Some(Ok(bytes)) => load::decode(&target.display(), bytes, span),
                 Some(Err(e)) => Err(Diagnostic::error(
                     "E0904",
@@ -495,7 +468,7 @@ impl<'a> Checker<'a> {
                         format!("no stdlib module `{}`", rel.trim_end_matches(".ocp")),
                     )
                     .with_primary(span, "not in the standard library");
-                    let names = stdlib::module_names(&self.options.stdlib);
+                    let names = self.world.stdlib_modules();
                     if let ast::ModuleRef::Stdlib(name) = module {
                         if let Some(s) =
                             suggest::closest(&name.name, names.iter().map(String::as_str))

@@ -2,7 +2,7 @@
 //! validated (strictly increasing axes, rectangular shapes, finite numbers) and converted to SI.
 
 use super::expr::UnitOf;
-use super::{load, stdlib, Checker, Origin};
+use super::{load, Checker, Origin};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim};
 use crate::syntax::ast;
@@ -270,8 +270,8 @@ impl Checker<'_> {
             ast::TableSource::Csv { path, span } => {
                 let target = origin.join(path);
                 let bytes = match &target {
-                    Origin::Disk(p) => load::read_disk(p, *span).map(String::into_bytes),
-                    Origin::Stdlib(rel) => match stdlib::read(&self.options.stdlib, rel) {
+                    Origin::Disk(p) => load::read(self.world, p, *span).map(String::into_bytes),
+                    Origin::Stdlib(rel) => match self.world.stdlib(rel) {
                         Some(Ok(b)) => Ok(b),
                         _ => Err(Diagnostic::error(
                             "E0706",

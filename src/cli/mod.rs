@@ -2,17 +2,13 @@
 //! diagnostics (colour on a terminal, plain when piped), exit codes. The only module that
 //! touches the terminal; result files are written by `output` (atomically).
 
-mod compile_summary;
-pub mod output;
-pub mod solve;
+mod output;
+mod solve;
 
-pub use compile_summary::compile_summary;
-
-use crate::check::{self, CheckOptions, StdlibSource};
-use crate::diag::{self, SourceMap};
-use crate::ir::Program;
 use clap::{Parser, Subcommand};
 use codespan_reporting::term::termcolor::{ColorChoice, StandardStream};
+use ocp::diag::{self, Diagnostic, SourceMap};
+use ocp::{Mission, Session};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -79,115 +75,44 @@ enum Command {
     },
 }
 
-/// The stdlib to use: `OCP_STDLIB=/path` overrides the embedded one.
-pub fn options_from_env() -> CheckOptions {
-    match std::env::var_os("OCP_STDLIB") {
-        Some(dir) if !dir.is_empty() => CheckOptions {
-            stdlib: StdlibSource::Dir(PathBuf::from(dir)),
-        },
-        _ => CheckOptions::default(),
+/// Renders diagnostics on stderr: in colour on a terminal, plain when piped.
+fn render(sources: &SourceMap, diags: &[Diagnostic]) {
+    let color = if std::io::stderr().is_terminal() {
+        ColorChoice::Auto
+    } else {
+        ColorChoice::Never
+    };
+    let mut stderr = StandardStream::stderr(color);
+    if diag::render_to(&mut stderr, sources, diags).is_err() {
+        eprint!("{}", diag::render_plain(sources, diags));
     }
 }
 
 /// `ocp check --emit tape`: each model's right-hand side as a tape on stdout; lowering errors
 /// on stderr. Returns false if a model could not be lowered.
-fn print_model_tapes(program: &Program, sources: &SourceMap, options: &CheckOptions) -> bool {
+fn print_model_tapes(session: &Session, mission: &Mission) -> bool {
     use std::io::Write;
-    let library = match builtin_library(options) {
-        Ok(library) => library,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return false;
-        }
-    };
     let mut all_lowered = true;
     let mut stdout = std::io::stdout().lock();
-    for (id, model) in program.models.iter().enumerate() {
-        match crate::lower::lower_model_rhs(program, id, &library) {
-            Ok((tape, _)) => {
+    for (name, tape) in session.model_tapes(mission) {
+        match tape {
+            Ok(tape) => {
                 // A closed pipe (`| head`) ends the printout quietly; it is not an error.
-                if writeln!(stdout, "model {}:\n{tape}", model.name).is_err() {
+                if writeln!(stdout, "model {name}:\n{tape}").is_err() {
                     return all_lowered;
                 }
             }
             Err(d) => {
                 all_lowered = false;
-                eprint!("{}", diag::render_plain(sources, &[d]));
+                eprint!("{}", session.render(&[d]));
             }
         }
     }
     all_lowered
 }
 
-/// The Rust builtins for lowering, with the coast field from the stdlib (embedded, or the
-/// `OCP_STDLIB` directory), read and decoded only when a mission calls `coast_distance`
-/// (12 MB and a few milliseconds that the other missions need not pay). Errors reading it are
-/// reported at that call, as E1006 with the reason.
-pub fn builtin_library(options: &CheckOptions) -> Result<crate::builtins::BuiltinLibrary, String> {
-    let stdlib = options.stdlib.clone();
-    let loader = move || match crate::check::stdlib::read(&stdlib, "data/coast_field.bin") {
-        Some(Ok(bytes)) => Ok(bytes),
-        Some(Err(e)) => Err(format!("cannot read stdlib/data/coast_field.bin: {e}")),
-        None => Err("stdlib/data/coast_field.bin is missing".to_string()),
-    };
-    Ok(crate::builtins::BuiltinLibrary::with_coast_loader(
-        Box::new(loader),
-    ))
-}
-
-/// The coastlines drawn under ground tracks, from the stdlib (embedded, or the `OCP_STDLIB`
-/// directory): `stdlib/data/coast_lines.json`.
-pub fn coast_lines(options: &CheckOptions) -> Result<crate::report::CoastLines, String> {
-    let bytes = match crate::check::stdlib::read(&options.stdlib, "data/coast_lines.json") {
-        Some(Ok(bytes)) => bytes,
-        Some(Err(e)) => return Err(format!("cannot read stdlib/data/coast_lines.json: {e}")),
-        None => return Err("stdlib/data/coast_lines.json is missing".into()),
-    };
-    crate::report::CoastLines::from_json(&bytes)
-        .map_err(|e| format!("stdlib/data/coast_lines.json: {e}"))
-}
-
-/// A one-line summary of a checked program.
-pub fn summary(program: &Program) -> String {
-    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
-    let intervals: usize = program
-        .phases
-        .iter()
-        .map(|p| p.nodes.points.len() - 1)
-        .sum();
-    let mut parts = vec![
-        plural(program.models.len(), "model"),
-        plural(program.phases.len(), "phase"),
-    ];
-    if !program.phases.is_empty() {
-        parts.push(plural(intervals, "shooting interval"));
-    }
-    parts.push(plural(program.params.len(), "parameter"));
-    let n_constraints: usize = program.constraints.len()
-        + program
-            .phases
-            .iter()
-            .map(|p| {
-                p.events.iter().map(|e| e.constraints.len()).sum::<usize>()
-                    + p.path.len()
-                    + p.node_bounds.len()
-            })
-            .sum::<usize>();
-    parts.push(plural(n_constraints, "constraint"));
-    if let Some(o) = &program.objective {
-        parts.push(match o.sense {
-            crate::ir::Sense::Minimize => "minimize".into(),
-            crate::ir::Sense::Maximize => "maximize".into(),
-        });
-    }
-    if !program.outputs.is_empty() {
-        parts.push(plural(program.outputs.len(), "output"));
-    }
-    parts.join(", ")
-}
-
 /// Runs the CLI and returns the process exit code.
-pub fn main() -> i32 {
+pub(crate) fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -215,51 +140,42 @@ pub fn main() -> i32 {
             set,
         }),
         Command::Simulate { file, out } => solve::run_simulate(&file, out.as_deref()),
-        Command::Explain { code } => {
-            match check::explain::explain(&code).or_else(|| crate::settings::explain(&code)) {
-                Some(text) => {
-                    print!("{text}");
-                    EXIT_OK
-                }
-                None => {
-                    eprintln!(
-                        "error: unknown error code or setting `{code}` (codes look like E0301, \
-                         settings like sqp.tolerance)"
-                    );
-                    EXIT_USAGE
-                }
+        Command::Explain { code } => match ocp::explain(&code) {
+            Some(text) => {
+                print!("{text}");
+                EXIT_OK
             }
-        }
+            None => {
+                eprintln!(
+                    "error: unknown error code or setting `{code}` (codes look like E0301, \
+                         settings like sqp.tolerance)"
+                );
+                EXIT_USAGE
+            }
+        },
         Command::Check { files, emit } => {
-            let options = options_from_env();
-            let color = if std::io::stderr().is_terminal() {
-                ColorChoice::Auto
-            } else {
-                ColorChoice::Never
-            };
-            let mut stderr = StandardStream::stderr(color);
             let mut code = EXIT_OK;
             for file in &files {
-                let mut sources = SourceMap::new();
-                match check::check_file_with_warnings(file, &options, &mut sources) {
-                    Ok((program, warnings)) => {
-                        if !warnings.is_empty()
-                            && diag::render_to(&mut stderr, &sources, &warnings).is_err()
-                        {
-                            eprint!("{}", diag::render_plain(&sources, &warnings));
+                // One session per file: each file's diagnostics show its own sources only.
+                let mut session = Session::from_env();
+                match session.check(file) {
+                    Ok(mission) => {
+                        if !mission.warnings.is_empty() {
+                            render(session.sources(), &mission.warnings);
                         }
-                        println!("{}: ok ({})", file.display(), summary(&program));
-                        if emit.as_deref() == Some("tape")
-                            && !print_model_tapes(&program, &sources, &options)
+                        println!(
+                            "{}: ok ({})",
+                            file.display(),
+                            ocp::session::program_summary(&mission.program)
+                        );
+                        if emit.as_deref() == Some("tape") && !print_model_tapes(&session, &mission)
                         {
                             code = EXIT_ERRORS;
                         }
                     }
                     Err(diags) => {
                         code = EXIT_ERRORS;
-                        if diag::render_to(&mut stderr, &sources, &diags).is_err() {
-                            eprint!("{}", diag::render_plain(&sources, &diags));
-                        }
+                        render(session.sources(), &diags);
                         let n = diags.iter().filter(|d| d.is_error()).count();
                         eprintln!(
                             "{}: {} error{}",

@@ -171,40 +171,8 @@ fn stage_and_check(
     Ok(())
 }
 
-/// Writes one file atomically: into a temporary file beside it (`.<name>.ocp-tmp-<pid>-<n>`),
-/// then renamed over it. The parent directory must exist. On failure the temporary file is
-/// removed and an existing file is untouched.
-pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
-        return Err(OutputError::BadName {
-            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-            name: path.display().to_string(),
-            reason: "not a file name",
-        });
-    };
-    if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_dir()) {
-        return Err(OutputError::TargetIsDirectory {
-            path: path.to_path_buf(),
-        });
-    }
-    let n = SEQUENCE.fetch_add(1, Ordering::Relaxed);
-    let temporary = path.with_file_name(format!(".{name}.ocp-tmp-{}-{n}", std::process::id()));
-    if let Err(source) = std::fs::write(&temporary, bytes) {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(OutputError::Write {
-            path: path.to_path_buf(),
-            source,
-        });
-    }
-    std::fs::rename(&temporary, path).map_err(|source| {
-        let _ = std::fs::remove_file(&temporary);
-        OutputError::Rename {
-            from: temporary.clone(),
-            to: path.to_path_buf(),
-            source,
-        }
-    })
-}
+#[cfg(test)]
+mod sets;
 
 #[cfg(test)]
 mod tests {

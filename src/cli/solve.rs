@@ -2,23 +2,16 @@
 //! simulation), print the summary (or one JSON document with `--json`) and write the result
 //! files atomically with `--out DIR`.
 //!
-//! Owns arguments, terminal output, files and exit codes only: the `Solution` comes from
-//! `solve::solution`, the warm start's values from `solve::warm`. Exit codes: 0 converged (or
+//! Owns arguments, terminal output, files and exit codes only: the library's `Session` checks, solves
+//! and makes the `Solution` and the warm start's values. Exit codes: 0 converged (or
 //! acceptable) and verified, 1 compile errors, 2 usage, 3 not converged (results still
 //! written), 4 verification failed, 130 stopped by Ctrl-C after the current iteration
 //! (results still written).
 
-use super::{
-    builtin_library, coast_lines, options_from_env, output, EXIT_ERRORS, EXIT_OK, EXIT_USAGE,
-};
-use crate::builtins::BuiltinLibrary;
-use crate::check;
-use crate::diag::{self, SourceMap};
-use crate::ir::Program;
-use crate::report;
-use crate::solve::{self, solution, SolveConfig, WarmValues};
-use codespan_reporting::term::termcolor::{ColorChoice, StandardStream};
-use std::io::{IsTerminal, Write};
+use super::{output, render, EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
+use ocp::report;
+use ocp::{Mission, Session, SimulateError, SolveConfig, WarmValues};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Exit code: the solver did not converge (results are still written).
@@ -36,7 +29,7 @@ pub const EXIT_INTERRUPTED: i32 = 130;
 /// Ctrl-C, while the first is being honoured, ends the process at once with 130.
 fn install_interrupt_handler() {
     use signal_hook::consts::SIGINT;
-    let flag = crate::sqp::stop::flag();
+    let flag = ocp::sqp::stop::flag();
     // Registration fails only for forbidden signals (SIGKILL...), never for SIGINT; without
     // it Ctrl-C keeps its default meaning, which loses the run but nothing written.
     let _ =
@@ -52,51 +45,28 @@ pub struct SolveArgs {
     pub set: Vec<String>,
 }
 
-/// Checks `file`; on errors renders them and returns `None`.
-fn compile(file: &Path, sources: &mut SourceMap) -> Option<Program> {
-    match check::check_file_with_warnings(file, &options_from_env(), sources) {
-        Ok((p, warnings)) => {
-            if !warnings.is_empty() {
-                render(sources, &warnings);
+/// Checks `file`; renders its warnings, or its errors and returns `None`.
+fn compile(session: &mut Session, file: &Path) -> Option<Mission> {
+    match session.check(file) {
+        Ok(mission) => {
+            if !mission.warnings.is_empty() {
+                render(session.sources(), &mission.warnings);
             }
-            Some(p)
+            Some(mission)
         }
         Err(diags) => {
-            render(sources, &diags);
+            render(session.sources(), &diags);
             None
         }
     }
 }
 
-fn render(sources: &SourceMap, diags: &[diag::Diagnostic]) {
-    let color = if std::io::stderr().is_terminal() {
-        ColorChoice::Auto
-    } else {
-        ColorChoice::Never
-    };
-    let mut stderr = StandardStream::stderr(color);
-    if diag::render_to(&mut stderr, sources, diags).is_err() {
-        eprint!("{}", diag::render_plain(sources, diags));
-    }
-}
-
-fn library_or_exit() -> Result<BuiltinLibrary, i32> {
-    builtin_library(&options_from_env()).map_err(|m| {
-        eprintln!("error: {m}");
-        EXIT_ERRORS
-    })
-}
-
 pub fn run_solve(args: SolveArgs) -> i32 {
-    let mut sources = SourceMap::new();
-    let Some(program) = compile(&args.file, &mut sources) else {
+    let mut session = Session::from_env();
+    let Some(mission) = compile(&mut session, &args.file) else {
         return EXIT_ERRORS;
     };
-    let library = match library_or_exit() {
-        Ok(l) => l,
-        Err(code) => return code,
-    };
-    let mut config = match SolveConfig::from_program(&program) {
+    let mut config = match session.config(&mission) {
         Ok(c) => c,
         Err(m) => {
             eprintln!("error: {m}");
@@ -104,14 +74,14 @@ pub fn run_solve(args: SolveArgs) -> i32 {
         }
     };
     for s in &args.set {
-        if let Err(m) = config.set_from_text(&program, s) {
+        if let Err(m) = config.set_from_text(&mission.program, s) {
             eprintln!("error: {m}");
             return EXIT_USAGE;
         }
     }
     let warm = match &args.warm_start {
         None => None,
-        Some(path) => match read_warm_start(path, &program, &library, &config) {
+        Some(path) => match read_warm_start(&session, path, &mission, &config) {
             Ok(w) => Some(w),
             Err(m) => {
                 eprintln!("error: {m}");
@@ -125,30 +95,30 @@ pub fn run_solve(args: SolveArgs) -> i32 {
         let mut stderr = std::io::stderr();
         let mut stdout = std::io::stdout();
         let log: &mut dyn Write = if args.json { &mut stderr } else { &mut stdout };
-        solve::solve_mission(&program, &library, &config, warm.as_ref(), log)
+        session.solve(&mission, &config, warm.as_ref(), log)
     };
     let mut outcome = match outcome {
         Ok(o) => o,
         Err(d) => {
-            render(&sources, &[d]);
+            render(session.sources(), &[d]);
             return EXIT_ERRORS;
         }
     };
-    let warnings = solution::output_warnings(&outcome);
+    let warnings = session.output_warnings(&outcome);
     if !warnings.is_empty() {
-        render(&sources, &warnings);
+        render(session.sources(), &warnings);
     }
-    let solution = solution::solution(&program, &sources, &args.file, &mut outcome);
+    let solution = session.solution(&mission, &mut outcome);
     if args.json {
         println!("{}", report::solution_json(&solution));
     } else {
         print!("\n{}", report::summary_text(&solution));
         if !outcome.result.status.is_success() {
-            print!("{}", solution::infeasibility_report(&outcome, &sources));
+            print!("{}", session.infeasibility_report(&outcome));
         }
     }
     if let Some(dir) = &args.out {
-        let coast = coast_lines(&options_from_env()).ok();
+        let coast = session.coast_lines().ok();
         let (tracks, marks) = report::ground_tracks(&solution);
         let files = report::render_all(&solution, coast.as_ref(), &tracks, &marks);
         if let Err(e) = output::write_solution_dir(dir, &files) {
@@ -159,7 +129,7 @@ pub fn run_solve(args: SolveArgs) -> i32 {
             println!("results written to {}", dir.display());
         }
     }
-    if crate::sqp::stop::requested() {
+    if ocp::sqp::stop::requested() {
         EXIT_INTERRUPTED
     } else if !outcome.result.status.is_success() {
         EXIT_NOT_CONVERGED
@@ -172,36 +142,32 @@ pub fn run_solve(args: SolveArgs) -> i32 {
 
 /// The `--warm-start` file's values (`solve::warm::from_solution`).
 fn read_warm_start(
+    session: &Session,
     path: &Path,
-    program: &Program,
-    library: &BuiltinLibrary,
+    mission: &Mission,
     config: &SolveConfig,
 ) -> Result<WarmValues, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let sol = report::solution_from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    solve::warm::from_solution(&sol, program, library, config)
+    session.warm_start(mission, config, &sol)
 }
 
 /// `ocp simulate`: integrate the guess through the phase graph; print each phase's final
 /// state; with `--out DIR`, one CSV per phase.
 pub fn run_simulate(file: &Path, out: Option<&Path>) -> i32 {
-    let mut sources = SourceMap::new();
-    let Some(program) = compile(file, &mut sources) else {
+    let mut session = Session::from_env();
+    let Some(mission) = compile(&mut session, file) else {
         return EXIT_ERRORS;
     };
-    let library = match library_or_exit() {
-        Ok(l) => l,
-        Err(code) => return code,
-    };
-    let phases = match solve::simulate(&program, &library) {
+    let phases = match session.simulate(&mission) {
         Ok(p) => p,
-        Err(solve::SimulateError::Transcription(d)) => {
-            render(&sources, &[d]);
+        Err(SimulateError::Transcription(d)) => {
+            render(session.sources(), &[d]);
             return EXIT_ERRORS;
         }
-        Err(solve::SimulateError::Simulation(d)) => {
-            render(&sources, &[d]);
+        Err(SimulateError::Simulation(d)) => {
+            render(session.sources(), &[d]);
             return EXIT_NOT_CONVERGED;
         }
     };

@@ -4,7 +4,7 @@
 //! degrees).
 //!
 //! Owns only the reading of that format; where the bytes come from (embedded stdlib or
-//! `OCP_STDLIB`) is the caller's business (`cli::coast_lines`). Does no IO.
+//! `OCP_STDLIB`) is the caller's business (`Session::coast_lines`). Does no IO.
 
 use serde::Deserialize;
 

@@ -2,9 +2,9 @@
 //! by `ocp solve`) rendered for people and programs: the terminal summary, the JSON document,
 //! per-phase CSV trajectories, SVG plots and the ground track.
 //!
-//! Renders to strings and bytes only: it writes no file and touches no terminal (the CLI does,
-//! with `cli::output`). Knows nothing of the transcription, the tapes or the syntax; it reads
-//! nothing of the SQP (the solve stage names its statuses with these words).
+//! Renders to strings and bytes only: it writes no file and touches no terminal (the binary
+//! does, with its `cli/output.rs`). Knows nothing of the transcription, the tapes or the
+//! syntax; it reads nothing of the SQP (the solve stage names its statuses with these words).
 //!
 //! `render_all` gives the file set of `ocp solve --out DIR`; its file names are a contract
 //! (docs/solution-format.md).

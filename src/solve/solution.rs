@@ -226,73 +226,7 @@ pub fn solution(
         .objective
         .as_ref()
         .map_or(String::new(), |o| unit_of(o.expr.dim));
-    let (lo, hi) = outcome.shooting.con_bounds();
-    let labels = outcome.shooting.con_labels();
-    let g = &outcome.result.constraint_values;
-    let lambda = &outcome.result.constraint_multipliers;
-    let mut constraints = Vec::new();
-    for r in 0..plan.rows.len() {
-        let kind = plan.rows.kind[r];
-        if !kind.is_mission_constraint() {
-            continue;
-        }
-        let value = g.get(r).copied().unwrap_or(f64::NAN);
-        let scale = [1.0, lo[r].abs(), hi[r].abs()]
-            .into_iter()
-            .filter(|v| v.is_finite())
-            .fold(1.0, f64::max);
-        let near = |b: f64| b.is_finite() && (value - b).abs() <= 1e-6 * scale;
-        let active = near(lo[r]) || near(hi[r]);
-        if kind.is_pointwise() && !active {
-            continue;
-        }
-        let l = &labels[r];
-        // An unnamed constraint reads best as its source text.
-        let name = match l.span {
-            Some(span) if !plan.rows.named[r] => sources
-                .snippet(span)
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" "),
-            _ => l.name.clone(),
-        };
-        let multiplier = (active && lambda.get(r).is_some_and(|v| v.is_finite()))
-            .then(|| -outcome.sign * lambda[r]);
-        constraints.push(ConstraintReport {
-            phase: l.phase.clone(),
-            name,
-            kind: kind.word().to_string(),
-            node: if kind.is_pointwise() { l.node } else { None },
-            value,
-            lower: lo[r].is_finite().then_some(lo[r]),
-            upper: hi[r].is_finite().then_some(hi[r]),
-            unit: if l.unit.is_empty() {
-                "1".into()
-            } else {
-                l.unit.clone()
-            },
-            display: None,
-            active,
-            multiplier,
-            multiplier_unit: report::solution::quotient_unit(&objective_unit, &l.unit),
-            line: l
-                .span
-                .and_then(|s| sources.line_col(s))
-                .map(|(line, _)| line),
-        });
-    }
-    let v = &outcome.verification;
-    let r = &outcome.result;
-    let kkt = Kkt {
-        stationarity: r.relative.stationarity,
-        feasibility: r.relative.primal,
-        complementarity: r.relative.complementarity,
-        scaled: KktScaled {
-            stationarity: r.scaled_stationarity,
-            feasibility: r.scaled_primal_infeasibility,
-            complementarity: r.scaled_complementarity,
-        },
-    };
+    let constraints = constraint_reports(outcome, sources, &objective_unit);
     Solution {
         mission: file.display().to_string(),
         status: status_word(&outcome.result.status).to_string(),
@@ -336,48 +270,136 @@ pub fn solution(
                 unit: o.unit.clone(),
             })
             .collect(),
-        output_errors: outcome
-            .outputs
+        output_errors: output_errors(outcome, sources),
+        constraints,
+        kkt: kkt_of(&outcome.result),
+        verification: verification_of(&outcome.verification),
+    }
+}
+
+/// The mission's constraints for the report: every event and mission constraint, and the
+/// active rows of the pointwise ones, with values, bounds and the multipliers of active rows
+/// (the sensitivity of the objective as written, in objective units per constraint unit).
+fn constraint_reports(
+    outcome: &MissionOutcome,
+    sources: &SourceMap,
+    objective_unit: &str,
+) -> Vec<ConstraintReport> {
+    let plan = outcome.shooting.plan();
+    let (lo, hi) = outcome.shooting.con_bounds();
+    let labels = outcome.shooting.con_labels();
+    let g = &outcome.result.constraint_values;
+    let lambda = &outcome.result.constraint_multipliers;
+    let mut constraints = Vec::new();
+    for r in 0..plan.rows.len() {
+        let kind = plan.rows.kind[r];
+        if !kind.is_mission_constraint() {
+            continue;
+        }
+        let value = g.get(r).copied().unwrap_or(f64::NAN);
+        let scale = [1.0, lo[r].abs(), hi[r].abs()]
+            .into_iter()
+            .filter(|v| v.is_finite())
+            .fold(1.0, f64::max);
+        let near = |b: f64| b.is_finite() && (value - b).abs() <= 1e-6 * scale;
+        let active = near(lo[r]) || near(hi[r]);
+        if kind.is_pointwise() && !active {
+            continue;
+        }
+        let l = &labels[r];
+        // An unnamed constraint reads best as its source text.
+        let name = match l.span {
+            Some(span) if !plan.rows.named[r] => one_line(sources.snippet(span)),
+            _ => l.name.clone(),
+        };
+        let multiplier = (active && lambda.get(r).is_some_and(|v| v.is_finite()))
+            .then(|| -outcome.sign * lambda[r]);
+        constraints.push(ConstraintReport {
+            phase: l.phase.clone(),
+            name,
+            kind: kind.word().to_string(),
+            node: if kind.is_pointwise() { l.node } else { None },
+            value,
+            lower: lo[r].is_finite().then_some(lo[r]),
+            upper: hi[r].is_finite().then_some(hi[r]),
+            unit: if l.unit.is_empty() {
+                "1".into()
+            } else {
+                l.unit.clone()
+            },
+            display: None,
+            active,
+            multiplier,
+            multiplier_unit: report::solution::quotient_unit(objective_unit, &l.unit),
+            line: l
+                .span
+                .and_then(|s| sources.line_col(s))
+                .map(|(line, _)| line),
+        });
+    }
+    constraints
+}
+
+/// Source text on one line, its whitespace runs made single spaces.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The outputs that could not be evaluated, with why and where.
+fn output_errors(outcome: &MissionOutcome, sources: &SourceMap) -> Vec<OutputError> {
+    outcome
+        .outputs
+        .iter()
+        .filter_map(|o| {
+            let e = o.error.as_ref()?;
+            Some(OutputError {
+                name: o.name.clone(),
+                message: e.message.clone(),
+                line: e
+                    .span
+                    .and_then(|s| sources.line_col(s))
+                    .map(|(line, _)| line),
+                expression: e
+                    .span
+                    .map_or(String::new(), |s| one_line(sources.snippet(s))),
+            })
+        })
+        .collect()
+}
+
+/// The KKT measures of the result: relative to each equation's terms, and scaled.
+fn kkt_of(r: &crate::sqp::SqpResult) -> Kkt {
+    Kkt {
+        stationarity: r.relative.stationarity,
+        feasibility: r.relative.primal,
+        complementarity: r.relative.complementarity,
+        scaled: KktScaled {
+            stationarity: r.scaled_stationarity,
+            feasibility: r.scaled_primal_infeasibility,
+            complementarity: r.scaled_complementarity,
+        },
+    }
+}
+
+/// The verification by re-integration, for the report.
+fn verification_of(v: &super::VerifyReport) -> Verification {
+    Verification {
+        passed: v.passed,
+        max_violation: v.max_violation,
+        tolerance: v.tolerance,
+        message: v.message.clone(),
+        worst: v
+            .worst
             .iter()
-            .filter_map(|o| {
-                let e = o.error.as_ref()?;
-                Some(OutputError {
-                    name: o.name.clone(),
-                    message: e.message.clone(),
-                    line: e
-                        .span
-                        .and_then(|s| sources.line_col(s))
-                        .map(|(line, _)| line),
-                    expression: e.span.map_or(String::new(), |s| {
-                        sources
-                            .snippet(s)
-                            .split_whitespace()
-                            .collect::<Vec<_>>()
-                            .join(" ")
-                    }),
-                })
+            .map(|w| Violation {
+                phase: w.label.phase.clone(),
+                name: w.label.name.clone(),
+                node: w.label.node,
+                time: w.time,
+                value: w.value,
+                unit: w.label.unit.clone(),
             })
             .collect(),
-        constraints,
-        kkt,
-        verification: Verification {
-            passed: v.passed,
-            max_violation: v.max_violation,
-            tolerance: v.tolerance,
-            message: v.message.clone(),
-            worst: v
-                .worst
-                .iter()
-                .map(|w| Violation {
-                    phase: w.label.phase.clone(),
-                    name: w.label.name.clone(),
-                    node: w.label.node,
-                    time: w.time,
-                    value: w.value,
-                    unit: w.label.unit.clone(),
-                })
-                .collect(),
-        },
     }
 }
 

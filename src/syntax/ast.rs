@@ -51,19 +51,6 @@ pub enum CmpOp {
     Ge,
 }
 
-impl CmpOp {
-    pub fn text(self) -> &'static str {
-        match self {
-            CmpOp::Eq => "==",
-            CmpOp::Ne => "!=",
-            CmpOp::Lt => "<",
-            CmpOp::Le => "<=",
-            CmpOp::Gt => ">",
-            CmpOp::Ge => ">=",
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LogicOp {
     And,
@@ -165,15 +152,6 @@ pub enum ModuleRef {
     Stdlib(Ident),
     /// A quoted path relative to the importing file.
     File { path: String, span: Span },
-}
-
-impl ModuleRef {
-    pub fn span(&self) -> Span {
-        match self {
-            ModuleRef::Stdlib(id) => id.span,
-            ModuleRef::File { span, .. } => *span,
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -365,14 +343,6 @@ pub struct Constraint {
 pub enum Grid {
     Count { n: u64, span: Span },
     Points { points: Vec<f64>, span: Span },
-}
-
-impl Grid {
-    pub fn span(&self) -> Span {
-        match self {
-            Grid::Count { span, .. } | Grid::Points { span, .. } => *span,
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

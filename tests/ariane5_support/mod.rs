@@ -4,16 +4,8 @@
 //! `Converged`, verification), and reading an output. It must not check a mission's numbers
 //! (each test checks them against the paper).
 
-use ocp::check::check_file;
-use ocp::diag::SourceMap;
-use ocp::solve::{solve_mission, MissionOutcome, SolveConfig};
-use ocp::transcribe::{transcribe, IntegratorChoice, TranscribeOptions};
+use ocp::{Mission, MissionOutcome, Session};
 use std::path::{Path, PathBuf};
-
-pub fn library() -> ocp::builtins::BuiltinLibrary {
-    ocp::cli::builtin_library(&ocp::cli::options_from_env())
-        .expect("the stdlib's coast field loads")
-}
 
 pub fn mission(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,33 +13,29 @@ pub fn mission(name: &str) -> PathBuf {
         .join(format!("{name}.ocp"))
 }
 
-pub fn compile(path: &Path) -> ocp::ir::Program {
-    let mut sources = SourceMap::new();
-    match check_file(path, &ocp::cli::options_from_env(), &mut sources) {
-        Ok(p) => p,
-        Err(d) => panic!(
-            "{} does not check:\n{}",
-            path.display(),
-            ocp::diag::render_plain(&sources, &d)
-        ),
+/// A session and the checked mission in `path`.
+pub fn compile(path: &Path) -> (Session, Mission) {
+    let mut session = Session::from_env();
+    match session.check(path) {
+        Ok(mission) => (session, mission),
+        Err(d) => panic!("{} does not check:\n{}", path.display(), session.render(&d)),
     }
 }
 
-/// The compile summary (`ocp::cli::compile_summary`, as `tests/missions.rs`) of the full NLP
-/// (every constraint in).
+/// The compile summary (`ocp::session::compile_summary`, as `tests/missions.rs`) of the full
+/// NLP (every constraint in).
 pub fn compile_summary(path: &Path) -> String {
-    let program = compile(path);
-    let (nlp, _) = transcribe(
-        &program,
-        &library(),
-        &TranscribeOptions::default(),
-        &IntegratorChoice::default(),
-    )
-    .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
-    ocp::cli::compile_summary(&program, &nlp)
+    let (session, mission) = compile(path);
+    let config = session
+        .config(&mission)
+        .expect("the mission's settings are valid");
+    let nlp = session
+        .transcribe(&mission, &config)
+        .unwrap_or_else(|d| panic!("{} does not transcribe: {}", path.display(), d.message));
+    ocp::session::compile_summary(&mission.program, &nlp)
 }
 
-pub fn output(outputs: &[ocp::solve::OutputValue], name: &str) -> f64 {
+pub fn output(outputs: &[ocp::OutputValue], name: &str) -> f64 {
     outputs
         .iter()
         .find(|o| o.name == name)
@@ -76,9 +64,12 @@ pub fn solve_acceptable_and_verified(name: &str) -> MissionOutcome {
 }
 
 fn solve_and_verify(name: &str, statuses: &[ocp::sqp::SqpStatus]) -> MissionOutcome {
-    let program = compile(&mission(name));
-    let config = SolveConfig::from_program(&program).expect("the mission's settings are valid");
-    let outcome = solve_mission(&program, &library(), &config, None, &mut std::io::sink())
+    let (session, mission) = compile(&mission(name));
+    let config = session
+        .config(&mission)
+        .expect("the mission's settings are valid");
+    let outcome = session
+        .solve(&mission, &config, None, &mut std::io::sink())
         .unwrap_or_else(|d| panic!("{name} does not transcribe: {}", d.message));
     assert!(
         statuses.contains(&outcome.result.status),

@@ -5,11 +5,11 @@
 #![allow(dead_code)]
 
 use ocp::builtins::BuiltinLibrary;
-use ocp::check::check_source;
 use ocp::diag::SourceMap;
 use ocp::ir::{self, eval_const, EvalEnv, PhaseId, Program, TimeSpec};
 use ocp::lower::{constraint_function, MissionInput, MissionItem, PointInputs};
 use ocp::tape::{Tape, TapeWorkspace};
+use ocp::Session;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
@@ -28,14 +28,10 @@ pub fn mission_files() -> Vec<PathBuf> {
 }
 
 pub fn load(path: &Path) -> Program {
-    let mut sources = SourceMap::new();
-    match ocp::check::check_file(path, &ocp::cli::options_from_env(), &mut sources) {
-        Ok(program) => program,
-        Err(d) => panic!(
-            "{} does not check:\n{}",
-            path.display(),
-            ocp::diag::render_plain(&sources, &d)
-        ),
+    let mut session = Session::from_env();
+    match session.check(path) {
+        Ok(mission) => mission.program,
+        Err(d) => panic!("{} does not check:\n{}", path.display(), session.render(&d)),
     }
 }
 
@@ -45,15 +41,12 @@ pub fn load_model(relative: &str) -> Program {
 
 /// A mission given as text (imports resolve beside the tests), with its sources.
 pub fn load_text_with_sources(text: &str) -> (Program, SourceMap) {
-    let mut sources = SourceMap::new();
+    let mut session = Session::from_env();
     // Relative (tests run in the package root), so that rendered paths are the same anywhere.
     let path = Path::new("tests/inline.ocp");
-    match check_source(path, text, &ocp::cli::options_from_env(), &mut sources) {
-        Ok(program) => (program, sources),
-        Err(d) => panic!(
-            "the inline mission does not check:\n{}",
-            ocp::diag::render_plain(&sources, &d)
-        ),
+    match session.check_source(path, text) {
+        Ok(mission) => (mission.program, session.sources().clone()),
+        Err(d) => panic!("the inline mission does not check:\n{}", session.render(&d)),
     }
 }
 
@@ -63,10 +56,9 @@ pub fn load_text(text: &str) -> Program {
 
 /// The codes of the checker's diagnostics for a mission given as text (empty if it checks).
 pub fn check_codes(text: &str) -> Vec<&'static str> {
-    let mut sources = SourceMap::new();
     // Relative (tests run in the package root), so that rendered paths are the same anywhere.
     let path = Path::new("tests/inline.ocp");
-    match check_source(path, text, &ocp::cli::options_from_env(), &mut sources) {
+    match Session::from_env().check_source(path, text) {
         Ok(_) => Vec::new(),
         Err(d) => d.iter().map(|d| d.code).collect(),
     }

@@ -10,8 +10,6 @@ pub mod common_fd;
 
 use common_fd::{check_columns, Tolerance};
 use ocp::builtins::BuiltinLibrary;
-use ocp::check::{check_file, CheckOptions};
-use ocp::diag::SourceMap;
 use ocp::ir::Program;
 use ocp::nlp::Nlp;
 use ocp::transcribe::{transcribe, IntegratorChoice, Shooting, TranscribeOptions};
@@ -26,9 +24,9 @@ pub fn library() -> BuiltinLibrary {
 
 /// The checked program of `path` (relative to the crate root).
 pub fn program(path: &str) -> Program {
-    let mut sources = SourceMap::new();
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    match check_file(&root, &CheckOptions::default(), &mut sources) {
+    match session.check(&root).map(|m| m.program) {
         Ok(p) => p,
         Err(d) => panic!("{path} does not check: {d:?}"),
     }

@@ -1,8 +1,8 @@
-//! Atomic result files (`cli::output`): a file set is written and rewritten whole, a failure
-//! leaves the old files exactly as they were and no staging folder behind, single files are
-//! replaced atomically, and every error names its path.
+//! Atomic result files, from outside the writer: a file set is written and rewritten whole, a
+//! failure leaves the old files exactly as they were and no staging folder behind, and every
+//! error names its path.
 
-use ocp::cli::output::{write_file_atomic, write_solution_dir, OutputError, STAGING_PREFIX};
+use super::{write_solution_dir, OutputError, STAGING_PREFIX};
 use std::path::{Path, PathBuf};
 
 /// A fresh scratch directory for one test, removed when the test ends.
@@ -10,8 +10,7 @@ struct Scratch(PathBuf);
 
 impl Scratch {
     fn new(name: &str) -> Scratch {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("output-{name}-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("ocp-output-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("the scratch directory can be made");
         Scratch(dir)
@@ -124,34 +123,4 @@ fn a_directory_that_cannot_be_created_is_an_error_with_its_path() {
     assert!(matches!(error, OutputError::CreateDir { .. }), "{error:?}");
     assert!(error.to_string().contains("plain-file"), "{error}");
     assert_eq!(std::fs::read_to_string(&file).expect("still there"), "x");
-}
-
-#[test]
-fn a_single_file_is_replaced_atomically() {
-    let scratch = Scratch::new("single");
-    let path = scratch.0.join("solution.json");
-    write_file_atomic(&path, b"one").expect("first write");
-    write_file_atomic(&path, b"two").expect("second write");
-    assert_eq!(
-        snapshot(&scratch.0),
-        [("solution.json".to_string(), "two".to_string())]
-    );
-    // A missing parent is an error naming the file, and nothing is created.
-    let missing = scratch.0.join("no/such/dir/x.json");
-    let error = write_file_atomic(&missing, b"x").expect_err("no parent");
-    assert!(error.to_string().contains("no/such/dir/x.json"), "{error}");
-    // A directory in the way is refused and left alone.
-    std::fs::create_dir(scratch.0.join("d")).expect("a directory");
-    let error = write_file_atomic(&scratch.0.join("d"), b"x").expect_err("a directory");
-    assert!(
-        matches!(error, OutputError::TargetIsDirectory { .. }),
-        "{error:?}"
-    );
-    assert_eq!(
-        snapshot(&scratch.0),
-        [
-            ("d".to_string(), "<dir>".to_string()),
-            ("solution.json".to_string(), "two".to_string())
-        ]
-    );
 }
