@@ -26,6 +26,35 @@ impl Nominal {
     }
 }
 
+/// What an NLP variable stands for, recorded beside its label so that later stages (warm
+/// starts, reports) look a variable up by meaning rather than by its label's text or by the
+/// shape of the expressions it enters. Phases are `Program::phases` indices (`PhaseId`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VarMeaning {
+    /// Parameter `index` of the program.
+    Param { index: usize },
+    /// The free start time of an unlinked phase.
+    PhaseStart { phase: usize },
+    /// A phase's duration.
+    Duration { phase: usize },
+    /// State `state` of a phase at shooting node `node`.
+    NodeState {
+        phase: usize,
+        node: usize,
+        state: usize,
+    },
+    /// Knot (linear) or segment (constant) value `knot` of control `control` of a phase.
+    ControlKnot {
+        phase: usize,
+        control: usize,
+        knot: usize,
+    },
+    /// The value of a phase's quadrature `index` (its `P.integral(e)`) over the phase.
+    Integral { phase: usize, index: usize },
+    /// A local copy of variable `of` in another Hessian block.
+    Copy { of: usize },
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Variables {
     pub lower: Vec<f64>,
@@ -35,7 +64,10 @@ pub struct Variables {
     /// Where each nominal comes from (for the SQP's log).
     pub nominal_from: Vec<NominalSource>,
     pub labels: Vec<RowLabel>,
-    /// For a local copy: the variable it copies (its guess follows the original's).
+    /// What each variable stands for.
+    pub meaning: Vec<VarMeaning>,
+    /// For a local copy: the variable it copies (its guess follows the original's); the `of`
+    /// of its `VarMeaning::Copy`, kept as an index for the loops that visit every copy.
     pub copy_of: Vec<Option<usize>>,
     pub blocks: Vec<Range<usize>>,
     block_start: usize,
@@ -56,6 +88,7 @@ impl Variables {
         guess: f64,
         nominal: Nominal,
         label: RowLabel,
+        meaning: VarMeaning,
     ) -> usize {
         let (lo, hi) = bounds;
         self.lower.push(lo);
@@ -70,8 +103,17 @@ impl Variables {
             self.nominal_from.push(NominalSource::UnitFloor);
         }
         self.labels.push(label);
-        self.copy_of.push(None);
+        self.meaning.push(meaning);
+        self.copy_of.push(match meaning {
+            VarMeaning::Copy { of } => Some(of),
+            _ => None,
+        });
         self.len() - 1
+    }
+
+    /// The variable that stands for `meaning`, if the layout has one.
+    pub fn find(&self, meaning: VarMeaning) -> Option<usize> {
+        self.meaning.iter().position(|&m| m == meaning)
     }
 
     /// Ends the current block (if it holds any variable) and starts a new one.
@@ -248,8 +290,8 @@ impl Localiser {
                 from: vars.nominal_from[var],
             },
             label.clone(),
+            VarMeaning::Copy { of: var },
         );
-        vars.copy_of[copy] = Some(var);
         label.name = format!("copy of {}", vars.labels[var].name);
         let row = rows.add(RowKind::Copy, (0.0, 0.0), Some(vars.nominal[var]), label);
         rows.add_linear(row, copy, 1.0);
