@@ -11,7 +11,7 @@ use crate::builtins::BuiltinLibrary;
 use crate::ir::Program;
 use crate::nlp::RowLabel;
 use crate::report::{self, Solution};
-use crate::transcribe::{self, controls::Kind, Plan, TranscribeOptions};
+use crate::transcribe::{self, controls::Kind, layout::VarMeaning, Plan, TranscribeOptions};
 use std::collections::HashMap;
 
 fn key(label: &RowLabel) -> (String, Option<usize>, String) {
@@ -137,10 +137,8 @@ pub fn from_solution(
                 }
             }
         }
-        if let [(var, w)] = p.duration.terms[..] {
-            if w == 1.0 && p.duration.constant == 0.0 {
-                put(&plan, var, sp.t_end - sp.t_start);
-            }
+        if let Some(var) = plan.vars.find(VarMeaning::Duration { phase: p.phase }) {
+            put(&plan, var, sp.t_end - sp.t_start);
         }
     }
     Ok(values)
