@@ -14,7 +14,7 @@
 mod hessian;
 
 use super::phase_rhs::PhaseRhs;
-use super::plan::{Group, Plan, Sub};
+use super::plan::{Group, PhasePlan, Plan, PointEval, Sub};
 use crate::integrate::{
     Dopri5Settings, IntegrateError, Integrator, IntervalOutput, IntervalRequest, Method,
     Rk4Settings, SensitivityMode, StepSequence,
@@ -514,6 +514,8 @@ impl Shooting {
         Ok(f)
     }
 
+    /// Group `gi`'s rows at `x`: its integration, its continuity and quadrature rows, its
+    /// point rows; with sensitivities their derivatives through `sink`.
     fn evaluate_group(
         &mut self,
         gi: usize,
@@ -523,156 +525,31 @@ impl Shooting {
         mode: SensitivityMode,
     ) -> Result<(), EvalError> {
         let derivatives = mode == SensitivityMode::WithSensitivities;
-        let group = &self.plan.groups[gi];
-        let p = &self.plan.phases[group.plan];
-        let w = &mut self.work[group.plan];
-        let b = &mut w.group;
-        let nx = p.n_states;
-        let n = nx + p.n_quadratures;
-        let np = group.params.len();
-        let n_l = nx + np;
-        b.start(group, x, nx, n);
-        let params = &b.params[..np];
-        let state = &mut b.state[..n];
-        // acc = d state / d L, n x n_l column-major.
-        let acc = &mut b.acc[..n * n_l];
-        // Point evaluations need the state (and its derivative) where they sit.
-        let reached = &mut b.point_reached[..group.points.len()];
-        if !group.terminal {
-            for (s, sub) in group.subs.iter().enumerate() {
-                w.rhs.set_controls(&sub.laws);
-                let request = sub_request(sub, state, params, &sub.outputs, mode);
-                let result = match &self.frozen {
-                    Some(frozen) => w.integrator.integrate_frozen(
-                        &mut w.rhs,
-                        &request,
-                        &frozen[gi][s],
-                        &mut w.output,
-                    ),
-                    None => w.integrator.integrate(&mut w.rhs, &request, &mut w.output),
-                };
-                self.integrations += 1;
-                result.map_err(|e| integrate_error(&self.plan, group, x, e))?;
-                if self.recording {
-                    self.recorded[gi][s] = w.output.steps.clone();
+        let at = GroupAt::new(&self.plan, gi, x);
+        let w = &mut self.work[at.group.plan];
+        w.group.start(at.group, x, at.nx, at.n);
+        if !at.group.terminal {
+            let frozen = self.frozen.as_ref().map(|f| &f[gi][..]);
+            let (recording, recorded) = (self.recording, &mut self.recorded[gi]);
+            let record = |step: SubStep| {
+                if let (true, SubStep::Done { sub, output }) = (recording, step) {
+                    recorded[sub] = output.steps.clone();
                 }
-                for k in 0..sub.outputs.len() {
-                    let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k)))
-                    else {
-                        continue;
-                    };
-                    let Some(xs) = w.output.output_state(k) else {
-                        continue;
-                    };
-                    reached[pi] = true;
-                    b.point_state[pi * n..(pi + 1) * n].copy_from_slice(xs);
-                    if derivatives {
-                        let d = &mut b.point_d[pi * n * n_l..(pi + 1) * n * n_l];
-                        match (w.output.output_s_x(k), w.output.output_s_p(k)) {
-                            (Some(sx), Some(sp)) => chain(d, sx, sp, acc, n, nx),
-                            _ => d.fill(0.0),
-                        }
-                    }
-                }
-                if derivatives {
-                    if let (Some(sx), Some(sp)) = (w.output.s_x_end(), w.output.s_p_end()) {
-                        let chained = &mut b.chained[..n * n_l];
-                        chain(chained, sx, sp, acc, n, nx);
-                        acc.copy_from_slice(chained);
-                    }
-                }
-                state.copy_from_slice(w.output.x_end());
-            }
-            let r = group.continuity_row.unwrap_or(0);
-            for i in 0..nx {
-                g[r + i] += state[i];
-                if derivatives {
-                    emit_row(group, nx, r + i, |l| acc[i + l * n], sink);
-                }
-            }
-            for (k, &row) in group.quadrature_rows.iter().enumerate() {
-                g[row] -= state[nx + k];
-                if derivatives {
-                    emit_row(group, nx, row, |l| -acc[nx + k + l * n], sink);
-                }
-            }
+            };
+            let integration = (&mut w.rhs, &mut w.integrator, &mut w.output);
+            let integrations = &mut self.integrations;
+            integrate_group(
+                integration,
+                &mut w.group,
+                &at,
+                frozen,
+                mode,
+                integrations,
+                record,
+            )?;
+            end_rows(&at, &w.group, g, sink, derivatives);
         }
-        // Path and node-bound points.
-        if let (Some(tape), Some(ws)) = (&p.point_tape, w.point_ws.as_mut()) {
-            let nu = p.n_controls;
-            let n_z = tape.n_inputs();
-            let start = &x[group.x_var..group.x_var + nx];
-            let local = &mut b.local[..n_l];
-            for (pi, pt) in group.points.iter().enumerate() {
-                let Some((xs, dxs)) = point_state(
-                    pt,
-                    reached[pi],
-                    pi,
-                    start,
-                    (&b.point_state, &b.point_d),
-                    n,
-                    n_l,
-                ) else {
-                    continue;
-                };
-                let laws = &group.subs[pt.sub].laws;
-                let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
-                w.point_inputs[0] = t0 + pt.tau * dur;
-                w.point_inputs[1..1 + nx].copy_from_slice(&xs[..nx]);
-                for (c, law) in laws.iter().enumerate() {
-                    w.point_inputs[1 + nx + c] = law.eval(pt.tau, &params[..p.n_q]).0;
-                }
-                w.point_inputs[1 + nx + nu..].copy_from_slice(&params[p.n_q + 2..]);
-                if derivatives {
-                    tape.jacobian(
-                        ws,
-                        &w.point_inputs,
-                        &mut w.point_values,
-                        &mut w.point_jacobian,
-                    )
-                    .map_err(|e| point_error(&self.plan, group, e))?;
-                } else {
-                    tape.eval(ws, &w.point_inputs, &mut w.point_values)
-                        .map_err(|e| point_error(&self.plan, group, e))?;
-                }
-                for &(out, row) in &pt.rows {
-                    g[row] += w.point_values[out];
-                    if !derivatives {
-                        continue;
-                    }
-                    let jrow = &w.point_jacobian[out * n_z..(out + 1) * n_z];
-                    local.fill(0.0);
-                    // t = t0 + tau T
-                    local[nx + p.n_q] += jrow[0];
-                    local[nx + p.n_q + 1] += jrow[0] * pt.tau;
-                    for i in 0..nx {
-                        let a = jrow[1 + i];
-                        if a == 0.0 {
-                            continue;
-                        }
-                        match dxs {
-                            None => local[i] += a,
-                            Some(d) => {
-                                for (l, value) in local.iter_mut().enumerate() {
-                                    *value += a * d[i + l * n];
-                                }
-                            }
-                        }
-                    }
-                    for (c, law) in laws.iter().enumerate() {
-                        let (_, weights, count) = law.eval(pt.tau, &params[..p.n_q]);
-                        for &(slot, wt) in &weights[..count] {
-                            local[nx + slot] += jrow[1 + nx + c] * wt;
-                        }
-                    }
-                    for k in 0..(n_z - 1 - nx - nu) {
-                        local[nx + p.n_q + 2 + k] += jrow[1 + nx + nu + k];
-                    }
-                    emit_row(group, nx, row, |l| local[l], sink);
-                }
-            }
-        }
-        Ok(())
+        evaluate_points(w, &at, g, sink, derivatives)
     }
 
     /// Single shooting through the phase graph with the controls, times and parameters of
@@ -713,6 +590,241 @@ impl Shooting {
             }
         }
         Ok((xv, gaps))
+    }
+}
+
+/// A group being evaluated at `x`: the group, its phase and its sizes (`nx` states, `n` with
+/// the quadratures, `np` parameters, `n_l = nx + np` local columns).
+struct GroupAt<'a> {
+    plan: &'a Plan,
+    group: &'a Group,
+    p: &'a PhasePlan,
+    x: &'a [f64],
+    nx: usize,
+    n: usize,
+    np: usize,
+    n_l: usize,
+}
+
+impl<'a> GroupAt<'a> {
+    fn new(plan: &'a Plan, gi: usize, x: &'a [f64]) -> GroupAt<'a> {
+        let group = &plan.groups[gi];
+        let p = &plan.phases[group.plan];
+        let nx = p.n_states;
+        let np = group.params.len();
+        GroupAt {
+            plan,
+            group,
+            p,
+            x,
+            nx,
+            n: nx + p.n_quadratures,
+            np,
+            n_l: nx + np,
+        }
+    }
+}
+
+/// What a forward pass over a group reports of each sub-interval: its start (state, and
+/// `acc = d state / d L` there) before it is integrated, and its integration once done.
+enum SubStep<'a> {
+    Start {
+        sub: usize,
+        state: &'a [f64],
+        acc: &'a [f64],
+    },
+    Done {
+        sub: usize,
+        output: &'a IntervalOutput,
+    },
+}
+
+/// The forward pass of a group from the start `GroupBuffers::start` set: integrates its
+/// sub-intervals in turn (replaying `frozen` steps when given), storing the state (and with
+/// sensitivities its derivative) at every point an output reaches and chaining `acc`, leaving
+/// the end state in `b.state`. Counts each integration in `integrations`, failed ones too;
+/// `step` sees every sub-interval's start and integration.
+fn integrate_group(
+    (rhs, integrator, output): (&mut PhaseRhs, &mut Integrator, &mut IntervalOutput),
+    b: &mut GroupBuffers,
+    at: &GroupAt,
+    frozen: Option<&[StepSequence]>,
+    mode: SensitivityMode,
+    integrations: &mut usize,
+    mut step: impl FnMut(SubStep),
+) -> Result<(), EvalError> {
+    let derivatives = mode == SensitivityMode::WithSensitivities;
+    let (group, nx, n, n_l) = (at.group, at.nx, at.n, at.n_l);
+    let params = &b.params[..at.np];
+    let state = &mut b.state[..n];
+    // acc = d state / d L, n x n_l column-major.
+    let acc = &mut b.acc[..n * n_l];
+    // Point evaluations need the state (and its derivative) where they sit.
+    let reached = &mut b.point_reached[..group.points.len()];
+    for (s, sub) in group.subs.iter().enumerate() {
+        step(SubStep::Start { sub: s, state, acc });
+        rhs.set_controls(&sub.laws);
+        let request = sub_request(sub, state, params, &sub.outputs, mode);
+        let result = match frozen {
+            Some(frozen) => integrator.integrate_frozen(rhs, &request, &frozen[s], output),
+            None => integrator.integrate(rhs, &request, output),
+        };
+        *integrations += 1;
+        result.map_err(|e| integrate_error(at.plan, group, at.x, e))?;
+        step(SubStep::Done { sub: s, output });
+        for k in 0..sub.outputs.len() {
+            let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k))) else {
+                continue;
+            };
+            let Some(xs) = output.output_state(k) else {
+                continue;
+            };
+            reached[pi] = true;
+            b.point_state[pi * n..(pi + 1) * n].copy_from_slice(xs);
+            if derivatives {
+                let d = &mut b.point_d[pi * n * n_l..(pi + 1) * n * n_l];
+                match (output.output_s_x(k), output.output_s_p(k)) {
+                    (Some(sx), Some(sp)) => chain(d, sx, sp, acc, n, nx),
+                    _ => d.fill(0.0),
+                }
+            }
+        }
+        if derivatives {
+            if let (Some(sx), Some(sp)) = (output.s_x_end(), output.s_p_end()) {
+                let chained = &mut b.chained[..n * n_l];
+                chain(chained, sx, sp, acc, n, nx);
+                acc.copy_from_slice(chained);
+            }
+        }
+        state.copy_from_slice(output.x_end());
+    }
+    Ok(())
+}
+
+/// The integrated end of a group into its continuity rows (`x_end - x_next`, the next node
+/// entering linearly) and quadrature rows (`integral - Σ increments`).
+fn end_rows(at: &GroupAt, b: &GroupBuffers, g: &mut [f64], sink: &mut Sink, derivatives: bool) {
+    let (group, nx, n) = (at.group, at.nx, at.n);
+    let state = &b.state[..n];
+    let acc = &b.acc[..n * at.n_l];
+    let r = group.continuity_row.unwrap_or(0);
+    for i in 0..nx {
+        g[r + i] += state[i];
+        if derivatives {
+            emit_row(group, nx, r + i, |l| acc[i + l * n], sink);
+        }
+    }
+    for (k, &row) in group.quadrature_rows.iter().enumerate() {
+        g[row] -= state[nx + k];
+        if derivatives {
+            emit_row(group, nx, row, |l| -acc[nx + k + l * n], sink);
+        }
+    }
+}
+
+/// The point tape's inputs `[t, x, u, params]` at point `pt` of the group with state `xs`.
+fn fill_point_inputs(inputs: &mut [f64], at: &GroupAt, pt: &PointEval, xs: &[f64], params: &[f64]) {
+    let (p, nx) = (at.p, at.nx);
+    let nu = p.n_controls;
+    let laws = &at.group.subs[pt.sub].laws;
+    let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
+    inputs[0] = t0 + pt.tau * dur;
+    inputs[1..1 + nx].copy_from_slice(&xs[..nx]);
+    for (c, law) in laws.iter().enumerate() {
+        inputs[1 + nx + c] = law.eval(pt.tau, &params[..p.n_q]).0;
+    }
+    inputs[1 + nx + nu..].copy_from_slice(&params[p.n_q + 2..]);
+}
+
+/// The group's path and node-bound rows at its points (where the integration reached them).
+fn evaluate_points(
+    w: &mut PhaseWork,
+    at: &GroupAt,
+    g: &mut [f64],
+    sink: &mut Sink,
+    derivatives: bool,
+) -> Result<(), EvalError> {
+    let (Some(tape), Some(ws)) = (&at.p.point_tape, w.point_ws.as_mut()) else {
+        return Ok(());
+    };
+    let (group, nx, n, n_l) = (at.group, at.nx, at.n, at.n_l);
+    let b = &mut w.group;
+    let params = &b.params[..at.np];
+    let n_z = tape.n_inputs();
+    let start = &at.x[group.x_var..group.x_var + nx];
+    let local = &mut b.local[..n_l];
+    for (pi, pt) in group.points.iter().enumerate() {
+        let stored = (&b.point_state[..], &b.point_d[..]);
+        let reached = b.point_reached[pi];
+        let Some((xs, dxs)) = point_state(pt, reached, pi, start, stored, n, n_l) else {
+            continue;
+        };
+        fill_point_inputs(&mut w.point_inputs, at, pt, xs, params);
+        if derivatives {
+            tape.jacobian(
+                ws,
+                &w.point_inputs,
+                &mut w.point_values,
+                &mut w.point_jacobian,
+            )
+            .map_err(|e| point_error(at.plan, group, e))?;
+        } else {
+            tape.eval(ws, &w.point_inputs, &mut w.point_values)
+                .map_err(|e| point_error(at.plan, group, e))?;
+        }
+        for &(out, row) in &pt.rows {
+            g[row] += w.point_values[out];
+            if !derivatives {
+                continue;
+            }
+            let jrow = &w.point_jacobian[out * n_z..(out + 1) * n_z];
+            point_row_local(local, jrow, at, pt, dxs, params);
+            emit_row(group, nx, row, |l| local[l], sink);
+        }
+    }
+    Ok(())
+}
+
+/// One point row's derivative in the group's local columns from its point-tape Jacobian row
+/// `jrow`: `t = t0 + τ T`, the state through `dxs` (its derivative, `None` at the node: the
+/// node variables themselves), the controls through their laws' q-slot weights, the parameters.
+fn point_row_local(
+    local: &mut [f64],
+    jrow: &[f64],
+    at: &GroupAt,
+    pt: &PointEval,
+    dxs: Option<&[f64]>,
+    params: &[f64],
+) {
+    let (p, nx, n) = (at.p, at.nx, at.n);
+    let nu = p.n_controls;
+    let n_z = jrow.len();
+    local.fill(0.0);
+    // t = t0 + tau T
+    local[nx + p.n_q] += jrow[0];
+    local[nx + p.n_q + 1] += jrow[0] * pt.tau;
+    for i in 0..nx {
+        let a = jrow[1 + i];
+        if a == 0.0 {
+            continue;
+        }
+        match dxs {
+            None => local[i] += a,
+            Some(d) => {
+                for (l, value) in local.iter_mut().enumerate() {
+                    *value += a * d[i + l * n];
+                }
+            }
+        }
+    }
+    for (c, law) in at.group.subs[pt.sub].laws.iter().enumerate() {
+        let (_, weights, count) = law.eval(pt.tau, &params[..p.n_q]);
+        for &(slot, wt) in &weights[..count] {
+            local[nx + slot] += jrow[1 + nx + c] * wt;
+        }
+    }
+    for k in 0..(n_z - 1 - nx - nu) {
+        local[nx + p.n_q + 2 + k] += jrow[1 + nx + nu + k];
     }
 }
 

@@ -2,9 +2,9 @@
 //! derivatives of `obj_factor · f + λᵀ g` with the step sequences the Jacobian at the same `x`
 //! differentiates (the frozen ones when frozen, otherwise those the integrator chooses at `x`).
 //!
-//! Per group (shooting interval) in its local columns `L = [x_node, p]`: a forward integration
-//! with sensitivities (as `evaluate_group`) records each sub-interval's start, `dX/dL` there and
-//! its steps; the point tapes' λ-weighted Hessians enter through `dz/dL`, their state gradients
+//! Per group (shooting interval) in its local columns `L = [x_node, p]`: the forward
+//! integration with sensitivities `evaluate_group` runs (`integrate_group`) records each
+//! sub-interval's start, `dX/dL` there and its steps; the point tapes' λ-weighted Hessians enter through `dz/dL`, their state gradients
 //! become adjoint seeds at the output times; a backward pass over the sub-intervals runs the
 //! integrator's second-order adjoint (`integrate::SecondOrder`) with the continuity and
 //! quadrature multipliers on the end state, chaining `dX/dL` of each sub-interval's start. The
@@ -16,12 +16,14 @@
 //! the same order for the pattern and for the values.
 
 use super::{
-    chain, integrate_error, point_error, point_state, sub_request, PhaseWork, Shooting, Sink,
+    fill_point_inputs, integrate_error, integrate_group, point_error, point_state, sub_request,
+    GroupAt, GroupBuffers, PhaseWork, Shooting, Sink, SubStep,
 };
 use crate::integrate::{Method, SecondOrder, SensitivityMode, StepSequence};
 use crate::nlp::EvalError;
-use crate::tape::Tape;
-use crate::transcribe::plan::{Group, Plan};
+use crate::tape::{Tape, TapeWorkspace};
+use crate::transcribe::phase_rhs::PhaseRhs;
+use crate::transcribe::plan::{Group, Plan, PointEval};
 
 /// The buffers of one phase's group Hessians, sized for its largest group.
 pub(super) struct HessianWork {
@@ -206,6 +208,9 @@ impl Shooting {
         Ok(())
     }
 
+    /// Group `gi`'s Hessian of `λᵀ g` in its local columns, through `sink`: the forward pass
+    /// (recording each sub-interval's start and steps), the points' curvature and adjoint
+    /// seeds, the backward second-order pass.
     fn hessian_group(
         &mut self,
         gi: usize,
@@ -213,8 +218,7 @@ impl Shooting {
         lambda: &[f64],
         sink: &mut Sink,
     ) -> Result<(), EvalError> {
-        let group = &self.plan.groups[gi];
-        let p = &self.plan.phases[group.plan];
+        let at = GroupAt::new(&self.plan, gi, x);
         let PhaseWork {
             rhs,
             integrator,
@@ -225,209 +229,254 @@ impl Shooting {
             group: b,
             hess: hw,
             ..
-        } = &mut self.work[group.plan];
-        let nx = p.n_states;
-        let n = nx + p.n_quadratures;
-        let np = group.params.len();
-        let n_l = nx + np;
-        let m = n + np;
-        b.start(group, x, nx, n);
-        let params = &b.params[..np];
-        let state = &mut b.state[..n];
-        let acc = &mut b.acc[..n * n_l];
-        let reached = &mut b.point_reached[..group.points.len()];
-        let local = &mut hw.local[..n_l * n_l];
-        local.fill(0.0);
-        let seed_stride = hw.max_outputs * n;
-        hw.seeds[..group.subs.len() * seed_stride].fill(0.0);
+        } = &mut self.work[at.group.plan];
+        b.start(at.group, x, at.nx, at.n);
+        hw.local[..at.n_l * at.n_l].fill(0.0);
+        let seed_stride = hw.max_outputs * at.n;
+        hw.seeds[..at.group.subs.len() * seed_stride].fill(0.0);
         // Forward: states, dX/dL at every sub-interval start and at the points, the steps.
-        if !group.terminal {
+        if !at.group.terminal {
+            let frozen = self.frozen.as_ref().map(|f| &f[gi][..]);
             let mode = SensitivityMode::WithSensitivities;
-            for (s, sub) in group.subs.iter().enumerate() {
-                hw.sub_state[s * n..(s + 1) * n].copy_from_slice(state);
-                hw.sub_acc[s * n * n_l..(s + 1) * n * n_l].copy_from_slice(acc);
-                rhs.set_controls(&sub.laws);
-                let request = sub_request(sub, state, params, &sub.outputs, mode);
-                let result = match &self.frozen {
-                    Some(frozen) => {
-                        integrator.integrate_frozen(rhs, &request, &frozen[gi][s], output)
-                    }
-                    None => integrator.integrate(rhs, &request, output),
-                };
-                self.integrations += 1;
-                result.map_err(|e| integrate_error(&self.plan, group, x, e))?;
-                hw.sub_steps[s].times.clone_from(&output.steps.times);
-                for k in 0..sub.outputs.len() {
-                    let Some(pi) = group.points.iter().position(|pt| pt.source == Some((s, k)))
-                    else {
-                        continue;
-                    };
-                    let Some(xs) = output.output_state(k) else {
-                        continue;
-                    };
-                    reached[pi] = true;
-                    b.point_state[pi * n..(pi + 1) * n].copy_from_slice(xs);
-                    let d = &mut b.point_d[pi * n * n_l..(pi + 1) * n * n_l];
-                    match (output.output_s_x(k), output.output_s_p(k)) {
-                        (Some(sx), Some(sp)) => chain(d, sx, sp, acc, n, nx),
-                        _ => d.fill(0.0),
-                    }
-                }
-                if let (Some(sx), Some(sp)) = (output.s_x_end(), output.s_p_end()) {
-                    let chained = &mut b.chained[..n * n_l];
-                    chain(chained, sx, sp, acc, n, nx);
-                    acc.copy_from_slice(chained);
-                }
-                state.copy_from_slice(output.x_end());
-            }
+            let integrations = &mut self.integrations;
+            let record = |step: SubStep| hw.record(step, at.n, at.n_l);
+            integrate_group(
+                (rhs, integrator, output),
+                b,
+                &at,
+                frozen,
+                mode,
+                integrations,
+                record,
+            )?;
         }
         // Points: their own curvature through dz/dL, and seeds on the states they read.
-        if let (Some(tape), Some(ws)) = (&p.point_tape, point_ws.as_mut()) {
-            let nu = p.n_controls;
-            let n_z = tape.n_inputs();
-            let start = &x[group.x_var..group.x_var + nx];
-            for (pi, pt) in group.points.iter().enumerate() {
-                let Some((xs, dxs)) = point_state(
-                    pt,
-                    reached[pi],
-                    pi,
-                    start,
-                    (&b.point_state, &b.point_d),
-                    n,
-                    n_l,
-                ) else {
-                    continue;
-                };
-                hw.point_weights.fill(0.0);
-                for &(out, row) in &pt.rows {
-                    hw.point_weights[out] += lambda[row];
-                }
-                if hw.point_weights.iter().all(|&w| w == 0.0) {
-                    continue;
-                }
-                let laws = &group.subs[pt.sub].laws;
-                let (t0, dur) = (params[p.n_q], params[p.n_q + 1]);
-                point_inputs[0] = t0 + pt.tau * dur;
-                point_inputs[1..1 + nx].copy_from_slice(&xs[..nx]);
-                for (c, law) in laws.iter().enumerate() {
-                    point_inputs[1 + nx + c] = law.eval(pt.tau, &params[..p.n_q]).0;
-                }
-                point_inputs[1 + nx + nu..].copy_from_slice(&params[p.n_q + 2..]);
-                tape.hessian(
-                    ws,
-                    point_inputs,
-                    &hw.point_weights,
-                    point_values,
-                    &mut hw.point_gradient,
-                    &mut hw.point_hessian,
-                )
-                .map_err(|e| point_error(&self.plan, group, e))?;
-                let dz = &mut hw.dz[..n_z * n_l];
-                dz.fill(0.0);
-                dz[(nx + p.n_q) * n_z] = 1.0;
-                dz[(nx + p.n_q + 1) * n_z] = pt.tau;
-                for i in 0..nx {
-                    match dxs {
-                        None => dz[1 + i + i * n_z] = 1.0,
-                        Some(d) => {
-                            for l in 0..n_l {
-                                dz[1 + i + l * n_z] = d[i + l * n];
-                            }
-                        }
-                    }
-                }
-                for (c, law) in laws.iter().enumerate() {
-                    let (_, weights, count) = law.eval(pt.tau, &params[..p.n_q]);
-                    for &(slot, wt) in &weights[..count] {
-                        dz[1 + nx + c + (nx + slot) * n_z] += wt;
-                    }
-                }
-                for k in 0..(n_z - 1 - nx - nu) {
-                    dz[1 + nx + nu + k + (nx + p.n_q + 2 + k) * n_z] = 1.0;
-                }
-                // local += dzᵀ H dz
-                let product = &mut hw.product[..n_z * n_l];
-                for l in 0..n_l {
-                    for zi in 0..n_z {
-                        product[zi + l * n_z] = (0..n_z)
-                            .map(|zj| hw.point_hessian[zi * n_z + zj] * dz[zj + l * n_z])
-                            .sum();
-                    }
-                }
-                for l2 in 0..n_l {
-                    for l1 in 0..n_l {
-                        local[l1 + l2 * n_l] += (0..n_z)
-                            .map(|zi| dz[zi + l1 * n_z] * product[zi + l2 * n_z])
-                            .sum::<f64>();
-                    }
-                }
-                if let Some((s, k)) = pt.source {
-                    let seeds = &mut hw.seeds[s * seed_stride + k * n..][..nx];
-                    for (seed, g) in seeds.iter_mut().zip(&hw.point_gradient[1..1 + nx]) {
-                        *seed += g;
-                    }
-                }
-            }
+        if let (Some(tape), Some(ws)) = (&at.p.point_tape, point_ws.as_mut()) {
+            let tape_work = (tape, ws, point_inputs, point_values);
+            point_curvature(tape_work, hw, b, &at, lambda)?;
         }
         // Backward over the sub-intervals: the integrator's second-order adjoint.
-        if !group.terminal {
-            let r = group.continuity_row.unwrap_or(0);
-            hw.end_adjoint[..nx].copy_from_slice(&lambda[r..r + nx]);
-            for (k, &row) in group.quadrature_rows.iter().enumerate() {
-                hw.end_adjoint[nx + k] = -lambda[row];
+        if !at.group.terminal {
+            backward(rhs, hw, &b.params[..at.np], &at, lambda)?;
+        }
+        emit_local(at.group, at.nx, at.n_l, &hw.local[..at.n_l * at.n_l], sink);
+        Ok(())
+    }
+}
+
+impl HessianWork {
+    /// Keeps what the backward pass needs of a forward sub-interval: its start state and
+    /// `dX/dL` there, its steps.
+    fn record(&mut self, step: SubStep, n: usize, n_l: usize) {
+        match step {
+            SubStep::Start { sub, state, acc } => {
+                self.sub_state[sub * n..(sub + 1) * n].copy_from_slice(state);
+                self.sub_acc[sub * n * n_l..(sub + 1) * n * n_l].copy_from_slice(acc);
             }
-            for (s, sub) in group.subs.iter().enumerate().rev() {
-                rhs.set_controls(&sub.laws);
-                let start = &hw.sub_state[s * n..(s + 1) * n];
-                let request = sub_request(
-                    sub,
-                    start,
-                    params,
-                    &sub.outputs,
-                    SensitivityMode::StatesOnly,
-                );
-                let seeds = &hw.seeds[s * seed_stride..][..sub.outputs.len() * n];
-                hw.second
-                    .run(rhs, &request, &hw.sub_steps[s], &hw.end_adjoint, seeds)
-                    .map_err(|e| integrate_error(&self.plan, group, x, e))?;
-                let h = hw.second.hessian();
-                let acc_s = &hw.sub_acc[s * n * n_l..(s + 1) * n * n_l];
-                // product = H M (m × n_l), M = [acc_s; 0 I]; local += Mᵀ product.
-                let product = &mut hw.product[..m * n_l];
-                for l in 0..n_l {
-                    let column = &mut product[l * m..(l + 1) * m];
-                    if l >= nx {
-                        column.copy_from_slice(&h[(n + l - nx) * m..(n + l - nx + 1) * m]);
-                    } else {
-                        column.fill(0.0);
-                    }
-                    for bb in 0..n {
-                        let a = acc_s[bb + l * n];
-                        if a != 0.0 {
-                            for (c, hv) in column.iter_mut().zip(&h[bb * m..(bb + 1) * m]) {
-                                *c += a * hv;
-                            }
-                        }
-                    }
-                }
-                for l2 in 0..n_l {
-                    let column = &product[l2 * m..(l2 + 1) * m];
-                    for l1 in 0..n_l {
-                        let mut sum: f64 = acc_s[l1 * n..(l1 + 1) * n]
-                            .iter()
-                            .zip(&column[..n])
-                            .map(|(a, c)| a * c)
-                            .sum();
-                        if l1 >= nx {
-                            sum += column[n + l1 - nx];
-                        }
-                        local[l1 + l2 * n_l] += sum;
-                    }
-                }
-                hw.end_adjoint.copy_from_slice(hw.second.x_adjoint());
+            SubStep::Done { sub, output } => {
+                self.sub_steps[sub].times.clone_from(&output.steps.times);
             }
         }
-        emit_local(group, nx, n_l, local, sink);
-        Ok(())
+    }
+}
+
+/// The point tape and its buffers: workspace, inputs, values.
+type TapeWork<'a> = (
+    &'a Tape,
+    &'a mut TapeWorkspace,
+    &'a mut Vec<f64>,
+    &'a mut Vec<f64>,
+);
+
+/// The points' λ-weighted curvature `dzᵀ H dz` into the local Hessian, and their state
+/// gradients as adjoint seeds at the output times that reached them.
+fn point_curvature(
+    (tape, ws, point_inputs, point_values): TapeWork,
+    hw: &mut HessianWork,
+    b: &GroupBuffers,
+    at: &GroupAt,
+    lambda: &[f64],
+) -> Result<(), EvalError> {
+    let (group, nx, n, n_l) = (at.group, at.nx, at.n, at.n_l);
+    let params = &b.params[..at.np];
+    let n_z = tape.n_inputs();
+    let start = &at.x[group.x_var..group.x_var + nx];
+    let seed_stride = hw.max_outputs * n;
+    for (pi, pt) in group.points.iter().enumerate() {
+        let stored = (&b.point_state[..], &b.point_d[..]);
+        let reached = b.point_reached[pi];
+        let Some((xs, dxs)) = point_state(pt, reached, pi, start, stored, n, n_l) else {
+            continue;
+        };
+        hw.point_weights.fill(0.0);
+        for &(out, row) in &pt.rows {
+            hw.point_weights[out] += lambda[row];
+        }
+        if hw.point_weights.iter().all(|&w| w == 0.0) {
+            continue;
+        }
+        fill_point_inputs(point_inputs, at, pt, xs, params);
+        tape.hessian(
+            ws,
+            point_inputs,
+            &hw.point_weights,
+            point_values,
+            &mut hw.point_gradient,
+            &mut hw.point_hessian,
+        )
+        .map_err(|e| point_error(at.plan, group, e))?;
+        let dz = &mut hw.dz[..n_z * n_l];
+        point_dz(dz, at, pt, dxs, params);
+        add_congruence(
+            &mut hw.local[..n_l * n_l],
+            &mut hw.product[..n_z * n_l],
+            &hw.point_hessian,
+            dz,
+            n_z,
+        );
+        if let Some((s, k)) = pt.source {
+            let seeds = &mut hw.seeds[s * seed_stride + k * n..][..nx];
+            for (seed, g) in seeds.iter_mut().zip(&hw.point_gradient[1..1 + nx]) {
+                *seed += g;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `dz/dL` of point `pt`'s tape inputs `z = [t, x, u, params]` (n_z × n_l, column-major):
+/// `t = t0 + τ T`, the state through `dxs` (the identity at the node), the controls through
+/// their laws' q-slot weights, the parameters.
+fn point_dz(dz: &mut [f64], at: &GroupAt, pt: &PointEval, dxs: Option<&[f64]>, params: &[f64]) {
+    let (p, nx, n, n_l) = (at.p, at.nx, at.n, at.n_l);
+    let nu = p.n_controls;
+    let n_z = dz.len() / n_l;
+    dz.fill(0.0);
+    dz[(nx + p.n_q) * n_z] = 1.0;
+    dz[(nx + p.n_q + 1) * n_z] = pt.tau;
+    for i in 0..nx {
+        match dxs {
+            None => dz[1 + i + i * n_z] = 1.0,
+            Some(d) => {
+                for l in 0..n_l {
+                    dz[1 + i + l * n_z] = d[i + l * n];
+                }
+            }
+        }
+    }
+    for (c, law) in at.group.subs[pt.sub].laws.iter().enumerate() {
+        let (_, weights, count) = law.eval(pt.tau, &params[..p.n_q]);
+        for &(slot, wt) in &weights[..count] {
+            dz[1 + nx + c + (nx + slot) * n_z] += wt;
+        }
+    }
+    for k in 0..(n_z - 1 - nx - nu) {
+        dz[1 + nx + nu + k + (nx + p.n_q + 2 + k) * n_z] = 1.0;
+    }
+}
+
+/// `local += dzᵀ H dz` (H n_z × n_z, dz n_z × n_l), `product = H dz` as scratch.
+fn add_congruence(local: &mut [f64], product: &mut [f64], h: &[f64], dz: &[f64], n_z: usize) {
+    let n_l = dz.len() / n_z;
+    for l in 0..n_l {
+        for zi in 0..n_z {
+            product[zi + l * n_z] = (0..n_z).map(|zj| h[zi * n_z + zj] * dz[zj + l * n_z]).sum();
+        }
+    }
+    for l2 in 0..n_l {
+        for l1 in 0..n_l {
+            local[l1 + l2 * n_l] += (0..n_z)
+                .map(|zi| dz[zi + l1 * n_z] * product[zi + l2 * n_z])
+                .sum::<f64>();
+        }
+    }
+}
+
+/// The backward pass over the group's sub-intervals, last first: the integrator's
+/// second-order adjoint from the continuity and quadrature multipliers on the end state (and
+/// the points' seeds), each sub-interval's Hessian chained through `dX/dL` at its start.
+fn backward(
+    rhs: &mut PhaseRhs,
+    hw: &mut HessianWork,
+    params: &[f64],
+    at: &GroupAt,
+    lambda: &[f64],
+) -> Result<(), EvalError> {
+    let (group, nx, n, n_l) = (at.group, at.nx, at.n, at.n_l);
+    let seed_stride = hw.max_outputs * n;
+    let r = group.continuity_row.unwrap_or(0);
+    hw.end_adjoint[..nx].copy_from_slice(&lambda[r..r + nx]);
+    for (k, &row) in group.quadrature_rows.iter().enumerate() {
+        hw.end_adjoint[nx + k] = -lambda[row];
+    }
+    for (s, sub) in group.subs.iter().enumerate().rev() {
+        rhs.set_controls(&sub.laws);
+        let start = &hw.sub_state[s * n..(s + 1) * n];
+        let request = sub_request(
+            sub,
+            start,
+            params,
+            &sub.outputs,
+            SensitivityMode::StatesOnly,
+        );
+        let seeds = &hw.seeds[s * seed_stride..][..sub.outputs.len() * n];
+        hw.second
+            .run(rhs, &request, &hw.sub_steps[s], &hw.end_adjoint, seeds)
+            .map_err(|e| integrate_error(at.plan, group, at.x, e))?;
+        let acc_s = &hw.sub_acc[s * n * n_l..(s + 1) * n * n_l];
+        let m = n + at.np;
+        add_sub_hessian(
+            &mut hw.local[..n_l * n_l],
+            &mut hw.product[..m * n_l],
+            hw.second.hessian(),
+            acc_s,
+            (n, nx),
+        );
+        hw.end_adjoint.copy_from_slice(hw.second.x_adjoint());
+    }
+    Ok(())
+}
+
+/// `local += Mᵀ H M` for a sub-interval's Hessian `H` (m × m over its start state and the
+/// group's parameters), `M = [acc_s; 0 I]` the map from the local columns (`acc_s`, n × n_l,
+/// is `dX/dL` at the sub-interval's start); `product = H M` as scratch.
+fn add_sub_hessian(
+    local: &mut [f64],
+    product: &mut [f64],
+    h: &[f64],
+    acc_s: &[f64],
+    (n, nx): (usize, usize),
+) {
+    let n_l = acc_s.len() / n;
+    let m = product.len() / n_l;
+    for l in 0..n_l {
+        let column = &mut product[l * m..(l + 1) * m];
+        if l >= nx {
+            column.copy_from_slice(&h[(n + l - nx) * m..(n + l - nx + 1) * m]);
+        } else {
+            column.fill(0.0);
+        }
+        for bb in 0..n {
+            let a = acc_s[bb + l * n];
+            if a != 0.0 {
+                for (c, hv) in column.iter_mut().zip(&h[bb * m..(bb + 1) * m]) {
+                    *c += a * hv;
+                }
+            }
+        }
+    }
+    for l2 in 0..n_l {
+        let column = &product[l2 * m..(l2 + 1) * m];
+        for l1 in 0..n_l {
+            let mut sum: f64 = acc_s[l1 * n..(l1 + 1) * n]
+                .iter()
+                .zip(&column[..n])
+                .map(|(a, c)| a * c)
+                .sum();
+            if l1 >= nx {
+                sum += column[n + l1 - nx];
+            }
+            local[l1 + l2 * n_l] += sum;
+        }
     }
 }
