@@ -477,10 +477,15 @@ pub fn check_derivatives(tape: &Tape, x: &[f64], w: &[f64], fd_rel: f64) -> Resu
             let expected: f64 = (0..n).map(|j| hess[i * n + j] * dirs[j * 2 + q]).sum();
             // Rounding in the sum is bounded by the sum of magnitudes of its terms: with
             // cancellation `expected` itself can be ~1e-16 and no relative test on it holds.
+            // Both sides also carry the tape's own rounding, a few ulps of the Hessian's scale
+            // (an entry that cancels to 1e-16 in one sweep and to 7e-16 in the other).
             let magnitude: f64 = (0..n)
                 .map(|j| (hess[i * n + j] * dirs[j * 2 + q]).abs())
                 .sum();
-            if !close(hv[i * 2 + q], expected, 1e-10, magnitude + h_scale * 1e-9) {
+            let rounding = 64.0 * f64::EPSILON * h_scale;
+            if !close(hv[i * 2 + q], expected, 1e-10, magnitude)
+                && (hv[i * 2 + q] - expected).abs() > rounding
+            {
                 return Err(format!(
                     "hessian-vector [{i}, {q}] = {} vs H v = {expected}",
                     hv[i * 2 + q]
