@@ -6,7 +6,8 @@
 //! the scaled view of the NLP), `qp` (Clarabel QPs: layout, data, status), `hessian` (block
 //! quasi-Newton and exact Hessians, convexification), `merit` (l1 merit, penalty, step
 //! lengths), `termination` (KKT measures), `log` (iteration table), `stop` (the Ctrl-C stop request), `start` (cold-start
-//! multipliers), `solver` (the main loop) with `solver/restoration` (feasibility restoration
+//! multipliers), `solver` (the solver object: its set-up, the named steps of its loop, one
+//! `recover` for every retry and fallback) with `solver/restoration` (feasibility restoration
 //! before a point is called infeasible) and `solver/second_order` (the second-order check of a
 //! KKT point and the step out of a saddle). The algorithm is described in docs/solver.md. The solver knows nothing of the
 //! language or of how the NLP was built.

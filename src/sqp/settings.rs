@@ -134,7 +134,7 @@ pub struct SqpSettings {
     pub start_multipliers: bool,
     /// With `hessian = "exact"`: try each normal QP first on the last QP's active set
     /// (qp/predict.rs), one factorisation instead of a full interior-point solve when the
-    /// active set has settled. Quasi-Newton Hessians never predict (solver.rs says why).
+    /// active set has settled. Quasi-Newton Hessians never predict (solver/setup.rs says why).
     /// Key `sqp.qp_prediction`; default true.
     pub qp_prediction: bool,
     /// Interior-point iterations of Clarabel per QP (its `max_iter`); a QP that needs more

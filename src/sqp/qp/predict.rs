@@ -4,7 +4,7 @@
 //! factorisation, zero iterations) where the full QP takes 10-15 factorisations. The answer
 //! is the full QP's solution only when it passes the full QP's KKT test; otherwise the
 //! prediction is corrected (primal-dual active-set rounds) or given up, and the caller
-//! solves the full QP. This module decides nothing about when to predict (`solver.rs`).
+//! solves the full QP. This module decides nothing about when to predict (`solver/qps.rs`).
 
 use super::QpSolution;
 use super::{clarabel_settings, inf_norm, Answer, QpBounds, QpData, QpLayout, QpOptions};

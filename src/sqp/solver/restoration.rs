@@ -19,7 +19,9 @@
 //! a spent budget returns the least violated point seen. It owns no state between calls and
 //! knows nothing of the objective.
 
-use super::{feasibility_qp, inf_norm, usable, usable_inexact, Qps, State};
+use super::inf_norm;
+use super::qps::{feasibility_qp, usable, usable_inexact, Qps};
+use super::state::State;
 use crate::nlp::EvalError;
 use crate::sqp::log::IterationLog;
 use crate::sqp::qp::QpBounds;

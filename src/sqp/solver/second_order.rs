@@ -25,7 +25,8 @@
 //! `SqpStatus::NotAMinimum`, never `converged`. This module decides nothing about first-order
 //! convergence and keeps no state between calls.
 
-use super::{inf_norm, State};
+use super::inf_norm;
+use super::state::State;
 use crate::nlp::CscPattern;
 use crate::sqp::merit::{merit, row_violations};
 use crate::sqp::qp::QpBounds;
