@@ -115,17 +115,23 @@ pub struct QpOptions {
     pub time_limit: f64,
 }
 
-impl QpLayout {
-    /// Builds the structure once. `blocks` partition the step variables (P is dense within
-    /// a block, empty across blocks); `elastic` adds the slack columns.
-    pub fn new(
-        pattern: &crate::nlp::CscPattern,
-        bounds: &QpBounds<'_>,
-        blocks: &[Range<usize>],
-        elastic: bool,
-    ) -> QpLayout {
-        let n = pattern.n_cols;
-        let m = pattern.n_rows;
+/// The rows of Clarabel's A that each side of a constraint and each variable bound takes
+/// (`None`: no row), in cone order: the zero cone (equality rows, then fixed variables), then
+/// one NonnegativeCone row per finite side of the other rows, then of the other variables.
+struct Rows {
+    eq_row: Vec<Option<usize>>,
+    up_row: Vec<Option<usize>>,
+    lo_row: Vec<Option<usize>>,
+    fix_row: Vec<Option<usize>>,
+    ub_row: Vec<Option<usize>>,
+    lb_row: Vec<Option<usize>>,
+    n_zero_rows: usize,
+    /// Rows so far (the slacks' sign rows follow).
+    n_rows: usize,
+}
+
+impl Rows {
+    fn new(bounds: &QpBounds<'_>, n: usize, m: usize) -> Rows {
         let mut n_rows = 0usize;
         fn next_row(counter: &mut usize) -> usize {
             *counter += 1;
@@ -169,83 +175,119 @@ impl QpLayout {
                 }
             }
         }
-        let mut slack_lo = vec![None; m];
-        let mut slack_up = vec![None; m];
-        let mut n_slacks = 0;
+        Rows {
+            eq_row,
+            up_row,
+            lo_row,
+            fix_row,
+            ub_row,
+            lb_row,
+            n_zero_rows,
+            n_rows,
+        }
+    }
+
+    /// The rows of constraint `i`'s sides in the order eq, up, lo, each with whether its
+    /// entries are negated (the lower side's row holds -J d).
+    fn of_constraint(&self, i: usize) -> [(Option<usize>, bool); 3] {
+        [
+            (self.eq_row[i], false),
+            (self.up_row[i], false),
+            (self.lo_row[i], true),
+        ]
+    }
+}
+
+/// The elastic slack columns of each row's lower and upper side (elastic layout only).
+struct Slacks {
+    lo: Vec<Option<usize>>,
+    up: Vec<Option<usize>>,
+    count: usize,
+}
+
+impl Slacks {
+    fn new(bounds: &QpBounds<'_>, m: usize, elastic: bool) -> Slacks {
+        let mut lo = vec![None; m];
+        let mut up = vec![None; m];
+        let mut count = 0;
         if elastic {
             for i in 0..m {
                 if bounds.g_lower[i].is_finite() {
-                    slack_lo[i] = Some(n_slacks);
-                    n_slacks += 1;
+                    lo[i] = Some(count);
+                    count += 1;
                 }
                 if bounds.g_upper[i].is_finite() {
-                    slack_up[i] = Some(n_slacks);
-                    n_slacks += 1;
+                    up[i] = Some(count);
+                    count += 1;
                 }
             }
         }
-        let slack_row_start = n_rows;
-        n_rows += n_slacks;
+        Slacks { lo, up, count }
+    }
+}
 
-        // A, column by column; entries sorted by row within each column.
-        let mut a_col_ptr = Vec::with_capacity(n + n_slacks + 1);
-        let mut a_row_idx = Vec::new();
-        let mut a_source = Vec::new();
-        a_col_ptr.push(0);
+/// A in CSC form with the source of every entry.
+struct AMatrix {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    source: Vec<Source>,
+}
+
+impl AMatrix {
+    /// The step columns: the Jacobian's entries in the constraint rows, the unit entries of
+    /// the bound rows; entries sorted by row within each column.
+    fn step_columns(pattern: &crate::nlp::CscPattern, rows: &Rows, n_slacks: usize) -> AMatrix {
+        let n = pattern.n_cols;
+        let mut a = AMatrix {
+            col_ptr: Vec::with_capacity(n + n_slacks + 1),
+            row_idx: Vec::new(),
+            source: Vec::new(),
+        };
+        a.col_ptr.push(0);
         let mut column: Vec<(usize, Source)> = Vec::new();
         for j in 0..n {
             column.clear();
             for k in pattern.col_ptr[j]..pattern.col_ptr[j + 1] {
                 let i = pattern.row_idx[k];
-                if let Some(r) = eq_row[i] {
-                    column.push((r, Source::Jacobian { k, negate: false }));
-                }
-                if let Some(r) = up_row[i] {
-                    column.push((r, Source::Jacobian { k, negate: false }));
-                }
-                if let Some(r) = lo_row[i] {
-                    column.push((r, Source::Jacobian { k, negate: true }));
+                for (row, negate) in rows.of_constraint(i) {
+                    if let Some(r) = row {
+                        column.push((r, Source::Jacobian { k, negate }));
+                    }
                 }
             }
-            if let Some(r) = fix_row[j] {
+            if let Some(r) = rows.fix_row[j] {
                 column.push((r, Source::Constant(1.0)));
             }
-            if let Some(r) = ub_row[j] {
+            if let Some(r) = rows.ub_row[j] {
                 column.push((r, Source::Constant(1.0)));
             }
-            if let Some(r) = lb_row[j] {
+            if let Some(r) = rows.lb_row[j] {
                 column.push((r, Source::Constant(-1.0)));
             }
             column.sort_by_key(|e| e.0);
             for &(r, s) in &column {
-                a_row_idx.push(r);
-                a_source.push(s);
+                a.row_idx.push(r);
+                a.source.push(s);
             }
-            a_col_ptr.push(a_row_idx.len());
+            a.col_ptr.push(a.row_idx.len());
         }
-        // Slack columns: J d + s_lo - s_up within the bounds, and s >= 0.
-        let mut slack_columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n_slacks];
-        for i in 0..m {
-            if let Some(s) = slack_lo[i] {
-                if let Some(r) = eq_row[i] {
-                    slack_columns[s].push((r, 1.0));
-                }
-                if let Some(r) = up_row[i] {
-                    slack_columns[s].push((r, 1.0));
-                }
-                if let Some(r) = lo_row[i] {
-                    slack_columns[s].push((r, -1.0));
-                }
-            }
-            if let Some(s) = slack_up[i] {
-                if let Some(r) = eq_row[i] {
-                    slack_columns[s].push((r, -1.0));
-                }
-                if let Some(r) = up_row[i] {
-                    slack_columns[s].push((r, -1.0));
-                }
-                if let Some(r) = lo_row[i] {
-                    slack_columns[s].push((r, 1.0));
+        a
+    }
+
+    /// The slack columns: J d + s_lo - s_up within the bounds, and s >= 0 (the sign rows
+    /// from `slack_row_start` on).
+    fn add_slack_columns(&mut self, rows: &Rows, slacks: &Slacks, slack_row_start: usize) {
+        let mut slack_columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); slacks.count];
+        for i in 0..slacks.lo.len() {
+            // The lower side's slack enters with +1 (the lower row's negation: -1), the
+            // upper side's with -1 (+1).
+            for (slack, sign) in [(slacks.lo[i], 1.0), (slacks.up[i], -1.0)] {
+                if let Some(s) = slack {
+                    for (row, negate) in rows.of_constraint(i) {
+                        if let Some(r) = row {
+                            slack_columns[s].push((r, if negate { -sign } else { sign }));
+                        }
+                    }
                 }
             }
         }
@@ -253,46 +295,70 @@ impl QpLayout {
             col.push((slack_row_start + s, -1.0));
             col.sort_by_key(|e| e.0);
             for &(r, v) in col.iter() {
-                a_row_idx.push(r);
-                a_source.push(Source::Constant(v));
+                self.row_idx.push(r);
+                self.source.push(Source::Constant(v));
             }
-            a_col_ptr.push(a_row_idx.len());
+            self.col_ptr.push(self.row_idx.len());
         }
+    }
+}
 
-        // P: upper triangle, dense within each block, nothing for the slacks.
-        let mut p_col_ptr = vec![0usize; n + n_slacks + 1];
-        let mut p_row_idx = Vec::new();
-        for block in blocks {
-            for j in block.clone() {
-                for i in block.start..=j {
-                    p_row_idx.push(i);
-                }
-                p_col_ptr[j + 1] = p_row_idx.len();
+/// P's pattern: upper triangle, dense within each block, nothing for the slacks.
+fn p_pattern(blocks: &[Range<usize>], n_columns: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut p_col_ptr = vec![0usize; n_columns + 1];
+    let mut p_row_idx = Vec::new();
+    for block in blocks {
+        for j in block.clone() {
+            for i in block.start..=j {
+                p_row_idx.push(i);
             }
+            p_col_ptr[j + 1] = p_row_idx.len();
         }
-        // Columns outside any block (none when blocks partition 0..n) stay empty.
-        for j in 0..n + n_slacks {
-            if p_col_ptr[j + 1] < p_col_ptr[j] {
-                p_col_ptr[j + 1] = p_col_ptr[j];
-            }
+    }
+    // Columns outside any block (none when blocks partition 0..n) stay empty.
+    for j in 0..n_columns {
+        if p_col_ptr[j + 1] < p_col_ptr[j] {
+            p_col_ptr[j + 1] = p_col_ptr[j];
         }
+    }
+    (p_col_ptr, p_row_idx)
+}
+
+impl QpLayout {
+    /// Builds the structure once. `blocks` partition the step variables (P is dense within
+    /// a block, empty across blocks); `elastic` adds the slack columns.
+    pub fn new(
+        pattern: &crate::nlp::CscPattern,
+        bounds: &QpBounds<'_>,
+        blocks: &[Range<usize>],
+        elastic: bool,
+    ) -> QpLayout {
+        let n = pattern.n_cols;
+        let m = pattern.n_rows;
+        let rows = Rows::new(bounds, n, m);
+        let slacks = Slacks::new(bounds, m, elastic);
+        let slack_row_start = rows.n_rows;
+        let n_rows = rows.n_rows + slacks.count;
+        let mut a = AMatrix::step_columns(pattern, &rows, slacks.count);
+        a.add_slack_columns(&rows, &slacks, slack_row_start);
+        let (p_col_ptr, p_row_idx) = p_pattern(blocks, n + slacks.count);
         QpLayout {
             n_vars: n,
             n_cons: m,
-            n_slacks,
+            n_slacks: slacks.count,
             n_rows,
-            n_zero_rows,
-            eq_row,
-            up_row,
-            lo_row,
-            fix_row,
-            ub_row,
-            lb_row,
-            slack_lo,
-            slack_up,
-            a_col_ptr,
-            a_row_idx,
-            a_source,
+            n_zero_rows: rows.n_zero_rows,
+            eq_row: rows.eq_row,
+            up_row: rows.up_row,
+            lo_row: rows.lo_row,
+            fix_row: rows.fix_row,
+            ub_row: rows.ub_row,
+            lb_row: rows.lb_row,
+            slack_lo: slacks.lo,
+            slack_up: slacks.up,
+            a_col_ptr: a.col_ptr,
+            a_row_idx: a.row_idx,
+            a_source: a.source,
             p_col_ptr,
             p_row_idx,
         }
