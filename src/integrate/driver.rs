@@ -37,6 +37,157 @@ enum Schedule<'a> {
     Frozen(&'a [f64]),
 }
 
+/// A schedule with what it remembers across one interval's steps.
+enum Plan<'a> {
+    Adaptive(&'a Dopri5Settings, Adaptive),
+    /// RK4's settings and the stretch being cut into equal steps.
+    Fixed(&'a Rk4Settings, Segment),
+    /// The recorded step ends and the index of the next one.
+    Frozen(&'a [f64], usize),
+}
+
+/// DOPRI5's step-size control over one interval.
+struct Adaptive {
+    controller: StepController,
+    h_proposal: f64,
+    h_max: f64,
+    /// Why the last attempt failed, reported if the step size then underflows.
+    last_failure: Option<IntegrateError>,
+    /// The state with the largest error at the last attempt.
+    worst_state: usize,
+    attempts: usize,
+}
+
+/// The stretch between two boundaries that fixed steps cut into equal steps.
+struct Segment {
+    start: f64,
+    steps: usize,
+    done: usize,
+}
+
+/// The step loop's position in one interval (on the stack: nothing is allocated per step).
+struct Walk<'a> {
+    t: f64,
+    plan: Plan<'a>,
+    tableau: &'static Tableau,
+    with_sens: bool,
+    output_cursor: usize,
+    boundary_cursor: usize,
+}
+
+/// The end of the step being attempted.
+#[derive(Clone, Copy)]
+struct StepEnd {
+    t_next: f64,
+    h: f64,
+    /// The next step end that must be hit.
+    boundary: f64,
+}
+
+impl<'a> Walk<'a> {
+    /// At the interval's start, before any step (DOPRI5's first proposal is set by
+    /// `Integrator::start_adaptive`).
+    fn new(
+        request: &IntervalRequest,
+        schedule: &Schedule<'a>,
+        tableau: &'static Tableau,
+        with_sens: bool,
+    ) -> Walk<'a> {
+        let t = request.t_start;
+        let plan = match *schedule {
+            Schedule::Adaptive(settings) => Plan::Adaptive(
+                settings,
+                Adaptive {
+                    controller: StepController::new(settings, tableau.error_order),
+                    h_proposal: 0.0,
+                    h_max: settings
+                        .max_step
+                        .unwrap_or(f64::INFINITY)
+                        .min(request.t_end - t),
+                    last_failure: None,
+                    worst_state: 0,
+                    attempts: 0,
+                },
+            ),
+            Schedule::Fixed(settings) => Plan::Fixed(
+                settings,
+                Segment {
+                    start: t,
+                    steps: 0,
+                    done: 0,
+                },
+            ),
+            Schedule::Frozen(times) => Plan::Frozen(times, 1),
+        };
+        Walk {
+            t,
+            plan,
+            tableau,
+            with_sens,
+            output_cursor: 0,
+            boundary_cursor: 0,
+        }
+    }
+
+    /// The next step end: DOPRI5's proposal (or the boundary within 1 % of it), the next of
+    /// the equal fixed steps to the boundary, or the next recorded one.
+    fn step_end(&mut self, boundary: f64, t_end: f64) -> Result<f64, IntegrateError> {
+        let t = self.t;
+        match &mut self.plan {
+            Plan::Adaptive(settings, adaptive) => {
+                let h_try = adaptive.h_proposal.min(adaptive.h_max);
+                // Within 1 % of a boundary, go to it rather than leave a sliver step.
+                if t + 1.01 * h_try >= boundary {
+                    return Ok(boundary);
+                }
+                if h_try < smallest_step(settings, t, t_end) {
+                    return Err(adaptive.last_failure.take().unwrap_or(
+                        IntegrateError::StepSizeUnderflow {
+                            t,
+                            step: h_try,
+                            state_index: adaptive.worst_state,
+                        },
+                    ));
+                }
+                Ok(t + h_try)
+            }
+            Plan::Fixed(settings, segment) => {
+                if segment.done == segment.steps {
+                    segment.start = t;
+                    segment.done = 0;
+                    let ratio = (boundary - segment.start) / settings.max_step;
+                    if ratio > MAX_FIXED_STEPS {
+                        return Err(IntegrateError::invalid(format!(
+                            "rk4 `max_step` {} needs more than {MAX_FIXED_STEPS:e} steps",
+                            settings.max_step
+                        )));
+                    }
+                    // The tolerance keeps an exact multiple of max_step from gaining a step.
+                    segment.steps = ((ratio * (1.0 - 1e-12)).ceil() as usize).max(1);
+                }
+                segment.done += 1;
+                if segment.done == segment.steps {
+                    Ok(boundary)
+                } else {
+                    Ok(segment.start
+                        + (boundary - segment.start) * (segment.done as f64)
+                            / (segment.steps as f64))
+                }
+            }
+            Plan::Frozen(times, cursor) => {
+                let t_next = times[*cursor];
+                if t_next > boundary {
+                    return Err(IntegrateError::FrozenStepsMismatch {
+                        message: format!("required step end {boundary} is not in the sequence"),
+                    });
+                }
+                *cursor += 1;
+                Ok(t_next)
+            }
+        }
+    }
+}
+
 impl Integrator {
     /// `state_nominal` are the states' typical magnitudes (positive): DOPRI5's absolute tolerance
     /// of state i is `atol · state_nominal[i]`.
@@ -151,6 +302,8 @@ impl Integrator {
         Ok(())
     }
 
+    /// The step loop of one interval: choose the step end (`Walk::step_end`), attempt and
+    /// judge the step (`try_step`), take it (`take_step`), until `t_end`.
     fn run_steps(
         &mut self,
         rhs: &mut dyn OdeRhs,
@@ -160,213 +313,194 @@ impl Integrator {
         with_sens: bool,
     ) -> Result<(), IntegrateError> {
         let t_end = request.t_end;
-        let p = request.params;
-        let tableau: &Tableau = match &self.method {
+        let tableau: &'static Tableau = match &self.method {
             Method::Dopri5(_) => &DOPRI5,
             Method::Rk4(_) => &RK4,
         };
-        let mut t = request.t_start;
-        let mut output_cursor = 0;
-        self.emit_outputs(t, request, &mut output_cursor, out, with_sens);
-        if t_end == t {
+        let mut walk = Walk::new(request, schedule, tableau, with_sens);
+        self.emit_outputs(walk.t, request, &mut walk.output_cursor, out, with_sens);
+        if t_end == walk.t {
             return Ok(());
         }
-        self.work.eval_first_stage(rhs, t, p, with_sens)?;
-
-        // Adaptive state.
-        let mut controller = None;
-        let mut h_proposal = 0.0;
-        let mut h_max = f64::INFINITY;
-        if let Schedule::Adaptive(settings) = schedule {
-            controller = Some(StepController::new(settings, tableau.error_order));
-            h_max = settings.max_step.unwrap_or(f64::INFINITY).min(t_end - t);
-            h_proposal = match settings.initial_step {
-                Some(h) => h.min(h_max),
-                None => initial_step(
-                    &mut self.work,
-                    rhs,
-                    t,
-                    p,
-                    settings.rtol,
-                    tableau.error_order,
-                    h_max,
-                ),
+        self.work
+            .eval_first_stage(rhs, walk.t, request.params, with_sens)?;
+        self.start_adaptive(rhs, request, &mut walk);
+        while walk.t < t_end {
+            let boundary = self.boundaries[walk.boundary_cursor];
+            let t_next = walk.step_end(boundary, t_end)?;
+            let step = StepEnd {
+                t_next,
+                h: t_next - walk.t,
+                boundary,
             };
-        }
-        let mut last_failure: Option<IntegrateError> = None;
-        let mut worst_state = 0;
-        let mut attempts = 0usize;
-        // Fixed-step state: the stretch being cut into equal steps.
-        let mut segment_start = t;
-        let mut segment_steps = 0usize;
-        let mut segment_done = 0usize;
-        // Frozen state: the index of the next recorded step end.
-        let mut frozen_cursor = 1usize;
-        let mut boundary_cursor = 0usize;
-
-        while t < t_end {
-            let boundary = self.boundaries[boundary_cursor];
-            // 1. Choose the step end.
-            let t_next = match schedule {
-                Schedule::Adaptive(settings) => {
-                    let h_try = h_proposal.min(h_max);
-                    // Within 1 % of a boundary, go to it rather than leave a sliver step.
-                    if t + 1.01 * h_try >= boundary {
-                        boundary
-                    } else {
-                        if h_try < smallest_step(settings, t, t_end) {
-                            return Err(last_failure.take().unwrap_or(
-                                IntegrateError::StepSizeUnderflow {
-                                    t,
-                                    step: h_try,
-                                    state_index: worst_state,
-                                },
-                            ));
-                        }
-                        t + h_try
-                    }
-                }
-                Schedule::Fixed(settings) => {
-                    if segment_done == segment_steps {
-                        segment_start = t;
-                        segment_done = 0;
-                        let ratio = (boundary - segment_start) / settings.max_step;
-                        if ratio > MAX_FIXED_STEPS {
-                            return Err(IntegrateError::invalid(format!(
-                                "rk4 `max_step` {} needs more than {MAX_FIXED_STEPS:e} steps",
-                                settings.max_step
-                            )));
-                        }
-                        // The tolerance keeps an exact multiple of max_step from gaining a step.
-                        segment_steps = ((ratio * (1.0 - 1e-12)).ceil() as usize).max(1);
-                    }
-                    segment_done += 1;
-                    if segment_done == segment_steps {
-                        boundary
-                    } else {
-                        segment_start
-                            + (boundary - segment_start) * (segment_done as f64)
-                                / (segment_steps as f64)
-                    }
-                }
-                Schedule::Frozen(times) => {
-                    let t_next = times[frozen_cursor];
-                    if t_next > boundary {
-                        return Err(IntegrateError::FrozenStepsMismatch {
-                            message: format!("required step end {boundary} is not in the sequence"),
-                        });
-                    }
-                    frozen_cursor += 1;
-                    t_next
-                }
-            };
-            let h = t_next - t;
-
-            // 2. Attempt the step.
-            if let Schedule::Adaptive(settings) = schedule {
-                if attempts == settings.max_steps {
-                    return Err(IntegrateError::MaxStepsExceeded {
-                        t,
-                        max_steps: settings.max_steps,
-                    });
-                }
-            }
-            attempts += 1;
-            let jacobians = match (with_sens, t_next < t_end) {
-                (false, _) => StageJacobians::None,
-                (true, true) => StageJacobians::AllStages,
-                (true, false) => StageJacobians::NotAtNewState,
-            };
-            let attempt = self
-                .work
-                .attempt_step(rhs, tableau, (t, t_next), p, jacobians);
-            if let (Schedule::Adaptive(settings), Some(controller)) =
-                (schedule, controller.as_mut())
-            {
-                // 3. Accept or reject it on the nominal error only.
-                let verdict = attempt.and_then(|()| {
-                    let weights = tableau.error_weights.as_ref().ok_or_else(|| {
-                        IntegrateError::invalid(
-                            "adaptive stepping needs an embedded error estimate",
-                        )
-                    })?;
-                    let (err, worst) =
-                        self.work
-                            .error_norm(weights, tableau.n_stages, h, settings.rtol);
-                    worst_state = worst;
-                    if err.is_finite() {
-                        Ok(err)
-                    } else {
-                        let state_index = self.work.non_finite_new_state().unwrap_or(worst);
-                        Err(IntegrateError::NonFiniteState {
-                            t: t_next,
-                            state_index,
-                        })
-                    }
-                });
-                match verdict {
-                    Err(failure @ IntegrateError::InvalidInput { .. }) => return Err(failure),
-                    Err(failure) => {
-                        self.work.stats.steps_rejected += 1;
-                        self.work.stats.stage_failures += 1;
-                        h_proposal = controller.failed(h);
-                        last_failure = Some(failure);
-                        continue;
-                    }
-                    Ok(err) if err > 1.0 => {
-                        self.work.stats.steps_rejected += 1;
-                        h_proposal = controller.rejected(h, err);
-                        continue;
-                    }
-                    Ok(err) => {
-                        let h_new = controller.accepted(h, err);
-                        // A step shortened to reach a boundary says little about the natural
-                        // step size: keep the earlier proposal if it was larger.
-                        h_proposal = if t_next == boundary {
-                            h_new.max(h_proposal)
-                        } else {
-                            h_new
-                        };
-                        last_failure = None;
-                    }
-                }
-            } else {
-                attempt?;
-                if let Some(state_index) = self.work.non_finite_new_state() {
-                    return Err(IntegrateError::NonFiniteState {
-                        t: t_next,
-                        state_index,
-                    });
-                }
-            }
-
-            // 4. The step is accepted: sensitivities, bookkeeping, outputs, next first stage.
-            if let Some((row, column)) = self.work.accept_step(tableau, h, with_sens) {
-                return Err(IntegrateError::NonFiniteSensitivity {
-                    t: t_next,
-                    row,
-                    column,
-                });
-            }
-            self.work.stats.steps_accepted += 1;
-            t = t_next;
-            out.steps.times.push(t);
-            if t == boundary {
-                boundary_cursor += 1;
-                self.emit_outputs(t, request, &mut output_cursor, out, with_sens);
-            }
-            if !tableau.fsal && t < t_end {
-                self.work.eval_first_stage(rhs, t, p, with_sens)?;
+            if self.try_step(rhs, request, &mut walk, step)? {
+                self.take_step(rhs, request, &mut walk, step, out)?;
             }
         }
-        if let Schedule::Frozen(times) = schedule {
-            if frozen_cursor != times.len() {
+        if let Plan::Frozen(times, cursor) = walk.plan {
+            if cursor != times.len() {
                 return Err(IntegrateError::FrozenStepsMismatch {
                     message: "the sequence has steps beyond the interval end".into(),
                 });
             }
         }
-        out.next_step_proposal = controller.map(|_| h_proposal);
+        out.next_step_proposal = match walk.plan {
+            Plan::Adaptive(_, adaptive) => Some(adaptive.h_proposal),
+            Plan::Fixed(..) | Plan::Frozen(..) => None,
+        };
+        Ok(())
+    }
+
+    /// DOPRI5's first step proposal: the setting's initial step, or the estimate from the
+    /// first stage (which must have been evaluated).
+    fn start_adaptive(&mut self, rhs: &mut dyn OdeRhs, request: &IntervalRequest, walk: &mut Walk) {
+        let Plan::Adaptive(settings, adaptive) = &mut walk.plan else {
+            return;
+        };
+        adaptive.h_proposal = match settings.initial_step {
+            Some(h) => h.min(adaptive.h_max),
+            None => initial_step(
+                &mut self.work,
+                rhs,
+                walk.t,
+                request.params,
+                settings.rtol,
+                walk.tableau.error_order,
+                adaptive.h_max,
+            ),
+        };
+    }
+
+    /// Attempts the step and, when adaptive, accepts or rejects it on the nominal error
+    /// only: `Ok(false)` is a rejected step (the next try is shorter).
+    fn try_step(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        request: &IntervalRequest,
+        walk: &mut Walk,
+        step: StepEnd,
+    ) -> Result<bool, IntegrateError> {
+        let (t, t_next) = (walk.t, step.t_next);
+        if let Plan::Adaptive(settings, adaptive) = &mut walk.plan {
+            if adaptive.attempts == settings.max_steps {
+                return Err(IntegrateError::MaxStepsExceeded {
+                    t,
+                    max_steps: settings.max_steps,
+                });
+            }
+            adaptive.attempts += 1;
+        }
+        let jacobians = match (walk.with_sens, t_next < request.t_end) {
+            (false, _) => StageJacobians::None,
+            (true, true) => StageJacobians::AllStages,
+            (true, false) => StageJacobians::NotAtNewState,
+        };
+        let attempt =
+            self.work
+                .attempt_step(rhs, walk.tableau, (t, t_next), request.params, jacobians);
+        let tableau = walk.tableau;
+        if let Plan::Adaptive(settings, adaptive) = &mut walk.plan {
+            return self.judge(attempt, tableau, settings, adaptive, step);
+        }
+        attempt?;
+        if let Some(state_index) = self.work.non_finite_new_state() {
+            return Err(IntegrateError::NonFiniteState {
+                t: t_next,
+                state_index,
+            });
+        }
+        Ok(true)
+    }
+
+    /// Accepts or rejects an adaptive step on its error norm and proposes the next step size;
+    /// a failed stage evaluation or a non-finite state is a rejection too (unless the input
+    /// is invalid).
+    fn judge(
+        &mut self,
+        attempt: Result<(), IntegrateError>,
+        tableau: &Tableau,
+        settings: &Dopri5Settings,
+        adaptive: &mut Adaptive,
+        step: StepEnd,
+    ) -> Result<bool, IntegrateError> {
+        let (h, t_next) = (step.h, step.t_next);
+        let verdict = attempt.and_then(|()| {
+            let weights = tableau.error_weights.as_ref().ok_or_else(|| {
+                IntegrateError::invalid("adaptive stepping needs an embedded error estimate")
+            })?;
+            let (err, worst) = self
+                .work
+                .error_norm(weights, tableau.n_stages, h, settings.rtol);
+            adaptive.worst_state = worst;
+            if err.is_finite() {
+                Ok(err)
+            } else {
+                let state_index = self.work.non_finite_new_state().unwrap_or(worst);
+                Err(IntegrateError::NonFiniteState {
+                    t: t_next,
+                    state_index,
+                })
+            }
+        });
+        let controller = &mut adaptive.controller;
+        match verdict {
+            Err(failure @ IntegrateError::InvalidInput { .. }) => Err(failure),
+            Err(failure) => {
+                self.work.stats.steps_rejected += 1;
+                self.work.stats.stage_failures += 1;
+                adaptive.h_proposal = controller.failed(h);
+                adaptive.last_failure = Some(failure);
+                Ok(false)
+            }
+            Ok(err) if err > 1.0 => {
+                self.work.stats.steps_rejected += 1;
+                adaptive.h_proposal = controller.rejected(h, err);
+                Ok(false)
+            }
+            Ok(err) => {
+                let h_new = controller.accepted(h, err);
+                // A step shortened to reach a boundary says little about the natural
+                // step size: keep the earlier proposal if it was larger.
+                adaptive.h_proposal = if t_next == step.boundary {
+                    h_new.max(adaptive.h_proposal)
+                } else {
+                    h_new
+                };
+                adaptive.last_failure = None;
+                Ok(true)
+            }
+        }
+    }
+
+    /// The step is accepted: sensitivities, bookkeeping, outputs, next first stage.
+    fn take_step(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        request: &IntervalRequest,
+        walk: &mut Walk,
+        step: StepEnd,
+        out: &mut IntervalOutput,
+    ) -> Result<(), IntegrateError> {
+        let t_next = step.t_next;
+        let (tableau, with_sens) = (walk.tableau, walk.with_sens);
+        if let Some((row, column)) = self.work.accept_step(tableau, step.h, with_sens) {
+            return Err(IntegrateError::NonFiniteSensitivity {
+                t: t_next,
+                row,
+                column,
+            });
+        }
+        self.work.stats.steps_accepted += 1;
+        walk.t = t_next;
+        out.steps.times.push(walk.t);
+        if walk.t == step.boundary {
+            walk.boundary_cursor += 1;
+            self.emit_outputs(walk.t, request, &mut walk.output_cursor, out, with_sens);
+        }
+        if !tableau.fsal && walk.t < request.t_end {
+            self.work
+                .eval_first_stage(rhs, walk.t, request.params, with_sens)?;
+        }
         Ok(())
     }
 

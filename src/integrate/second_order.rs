@@ -114,15 +114,13 @@ impl SecondOrder {
         end_adjoint: &[f64],
         output_adjoints: &[f64],
     ) -> Result<(), IntegrateError> {
-        let (n, np) = (self.n, self.np);
-        let m = n + np;
         let times = &steps.times;
-        if rhs.n_states() != n
-            || rhs.n_params() != np
-            || request.x_start.len() != n
-            || request.params.len() != np
-            || end_adjoint.len() != n
-            || output_adjoints.len() != n * request.output_times.len()
+        if rhs.n_states() != self.n
+            || rhs.n_params() != self.np
+            || request.x_start.len() != self.n
+            || request.params.len() != self.np
+            || end_adjoint.len() != self.n
+            || output_adjoints.len() != self.n * request.output_times.len()
             || times.first() != Some(&request.t_start)
             || times.last() != Some(&request.t_end)
         {
@@ -130,24 +128,58 @@ impl SecondOrder {
                 "second-order pass: sizes or step sequence do not match the request",
             ));
         }
+        self.reserve(times.len() - 1);
+        self.forward(rhs, request, times)?;
+        self.backward(rhs, request, times, end_adjoint, output_adjoints)?;
+        let m = self.n + self.np;
+        if let Some(e) = self.hessian.iter().position(|v| !v.is_finite()) {
+            return Err(IntegrateError::NonFiniteSensitivity {
+                t: request.t_start,
+                row: e % m,
+                column: e / m,
+            });
+        }
+        Ok(())
+    }
+
+    /// The stages evaluated per step (the last stage of an FSAL tableau is the next step's
+    /// first).
+    fn used_stages(&self) -> usize {
         let tab = self.tableau;
-        let used = if tab.fsal {
+        if tab.fsal {
             tab.n_stages - 1
         } else {
             tab.n_stages
-        };
-        let n_steps = times.len() - 1;
-        let stages = n_steps * used;
+        }
+    }
+
+    /// Grows the stage stores to `n_steps` steps (they never shrink).
+    fn reserve(&mut self, n_steps: usize) {
+        let (n, np) = (self.n, self.np);
+        let m = n + np;
+        let stages = n_steps * self.used_stages();
         grow(&mut self.ys, stages * n);
         grow(&mut self.zs, stages * n * m);
         grow(&mut self.jxs, stages * n * n);
         grow(&mut self.jps, stages * n * np);
         grow(&mut self.ts, stages);
+    }
+
+    /// The forward pass: every stage's state, sensitivity and Jacobians stored, and the step
+    /// after which each output time falls.
+    fn forward(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        request: &IntervalRequest,
+        times: &[f64],
+    ) -> Result<(), IntegrateError> {
+        let (n, np) = (self.n, self.np);
+        let m = n + np;
+        let tab = self.tableau;
+        let used = self.used_stages();
+        let n_steps = times.len() - 1;
         let n_out = request.output_times.len();
         self.output_step.clear();
-        let p = request.params;
-
-        // Forward pass.
         self.x.copy_from_slice(request.x_start);
         self.sens.fill(0.0);
         for i in 0..n {
@@ -162,44 +194,7 @@ impl SecondOrder {
             let (t, t_next) = (times[step], times[step + 1]);
             let h = t_next - t;
             for i in 0..used {
-                let s = step * used + i;
-                let y = &mut self.ys[s * n..(s + 1) * n];
-                let z = &mut self.zs[s * n * m..(s + 1) * n * m];
-                y.copy_from_slice(&self.x);
-                z.copy_from_slice(&self.sens);
-                for j in 0..i {
-                    let a = tab.a[i][j];
-                    if a != 0.0 {
-                        axpy(h * a, &self.k[j * n..(j + 1) * n], y);
-                        axpy(h * a, &self.k_sens[j * n * m..(j + 1) * n * m], z);
-                    }
-                }
-                let t_stage = if tab.c[i] == 1.0 {
-                    t_next
-                } else {
-                    t + tab.c[i] * h
-                };
-                self.ts[s] = t_stage;
-                let jx = &mut self.jxs[s * n * n..(s + 1) * n * n];
-                let jp = &mut self.jps[s * n * np..(s + 1) * n * np];
-                rhs.rhs_jacobian(t_stage, y, p, &mut self.k[i * n..(i + 1) * n], jx, jp)
-                    .map_err(|error| IntegrateError::Rhs { t: t_stage, error })?;
-                // K_i = jx Z + [0 | jp]
-                let k_sens = &mut self.k_sens[i * n * m..(i + 1) * n * m];
-                k_sens.fill(0.0);
-                for column in 0..m {
-                    let target = &mut k_sens[column * n..(column + 1) * n];
-                    for l in 0..n {
-                        let z_l = z[l + column * n];
-                        if z_l != 0.0 {
-                            axpy(z_l, &jx[l * n..(l + 1) * n], target);
-                        }
-                    }
-                    if column >= n {
-                        let q = column - n;
-                        axpy(1.0, &jp[q * n..(q + 1) * n], target);
-                    }
-                }
+                self.forward_stage(rhs, request.params, step * used + i, i, (t, t_next))?;
             }
             for i in 0..used {
                 let b = tab.b[i];
@@ -220,8 +215,77 @@ impl SecondOrder {
         while self.output_step.len() < n_out {
             self.output_step.push(n_steps);
         }
+        Ok(())
+    }
 
-        // Backward pass.
+    /// Stage `i` of the step over `(t, t_next)`, stored as stage `s`: its state and
+    /// sensitivity, the right-hand side and Jacobians there, and `K_i = jx Z + [0 | jp]`.
+    fn forward_stage(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        p: &[f64],
+        s: usize,
+        i: usize,
+        (t, t_next): (f64, f64),
+    ) -> Result<(), IntegrateError> {
+        let (n, np) = (self.n, self.np);
+        let m = n + np;
+        let tab = self.tableau;
+        let h = t_next - t;
+        let y = &mut self.ys[s * n..(s + 1) * n];
+        let z = &mut self.zs[s * n * m..(s + 1) * n * m];
+        y.copy_from_slice(&self.x);
+        z.copy_from_slice(&self.sens);
+        for j in 0..i {
+            let a = tab.a[i][j];
+            if a != 0.0 {
+                axpy(h * a, &self.k[j * n..(j + 1) * n], y);
+                axpy(h * a, &self.k_sens[j * n * m..(j + 1) * n * m], z);
+            }
+        }
+        let t_stage = if tab.c[i] == 1.0 {
+            t_next
+        } else {
+            t + tab.c[i] * h
+        };
+        self.ts[s] = t_stage;
+        let jx = &mut self.jxs[s * n * n..(s + 1) * n * n];
+        let jp = &mut self.jps[s * n * np..(s + 1) * n * np];
+        rhs.rhs_jacobian(t_stage, y, p, &mut self.k[i * n..(i + 1) * n], jx, jp)
+            .map_err(|error| IntegrateError::Rhs { t: t_stage, error })?;
+        // K_i = jx Z + [0 | jp]
+        let k_sens = &mut self.k_sens[i * n * m..(i + 1) * n * m];
+        k_sens.fill(0.0);
+        for column in 0..m {
+            let target = &mut k_sens[column * n..(column + 1) * n];
+            for l in 0..n {
+                let z_l = z[l + column * n];
+                if z_l != 0.0 {
+                    axpy(z_l, &jx[l * n..(l + 1) * n], target);
+                }
+            }
+            if column >= n {
+                let q = column - n;
+                axpy(1.0, &jp[q * n..(q + 1) * n], target);
+            }
+        }
+        Ok(())
+    }
+
+    /// The backward pass: the stage adjoints from the end state's and the outputs' seeds,
+    /// the adjoints of the start and the parameters, and the Hessian.
+    fn backward(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        request: &IntervalRequest,
+        times: &[f64],
+        end_adjoint: &[f64],
+        output_adjoints: &[f64],
+    ) -> Result<(), IntegrateError> {
+        let n = self.n;
+        let tab = self.tableau;
+        let used = self.used_stages();
+        let n_steps = times.len() - 1;
         self.hessian.fill(0.0);
         self.p_bar.fill(0.0);
         self.x_bar.copy_from_slice(end_adjoint);
@@ -235,59 +299,69 @@ impl SecondOrder {
             }
             self.x_bar_start.copy_from_slice(&self.x_bar);
             for i in (0..used).rev() {
-                let s = step * used + i;
-                let nu = &self.k_bar[i * n..(i + 1) * n];
-                if nu.iter().all(|&v| v == 0.0) {
-                    continue;
-                }
-                let jx = &self.jxs[s * n * n..(s + 1) * n * n];
-                let jp = &self.jps[s * n * np..(s + 1) * n * np];
-                for l in 0..n {
-                    self.y_bar[l] = jx[l * n..(l + 1) * n]
-                        .iter()
-                        .zip(nu)
-                        .map(|(a, b)| a * b)
-                        .sum();
-                }
-                for q in 0..np {
-                    self.p_bar[q] += jp[q * n..(q + 1) * n]
-                        .iter()
-                        .zip(nu)
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                }
-                let y = &self.ys[s * n..(s + 1) * n];
-                rhs.rhs_hessian(self.ts[s], y, p, nu, &mut self.stage_hessian)
-                    .map_err(|error| IntegrateError::Rhs {
-                        t: self.ts[s],
-                        error,
-                    })?;
-                let z = &self.zs[s * n * m..(s + 1) * n * m];
-                congruence(
-                    &self.stage_hessian,
-                    z,
-                    n,
-                    m,
-                    &mut self.product,
-                    &mut self.hessian,
-                );
-                axpy(1.0, &self.y_bar, &mut self.x_bar_start);
-                for j in 0..i {
-                    let a = tab.a[i][j];
-                    if a != 0.0 {
-                        axpy(h * a, &self.y_bar, &mut self.k_bar[j * n..(j + 1) * n]);
-                    }
-                }
+                self.backward_stage(rhs, request.params, step * used + i, i, h)?;
             }
             self.x_bar.copy_from_slice(&self.x_bar_start);
             self.add_output_seeds(step, output_adjoints);
         }
-        if let Some(e) = self.hessian.iter().position(|v| !v.is_finite()) {
-            return Err(IntegrateError::NonFiniteSensitivity {
-                t: request.t_start,
-                row: e % m,
-                column: e / m,
-            });
+        Ok(())
+    }
+
+    /// Stage `i` (stored as stage `s`) of a step of length `h` in the backward pass: its
+    /// adjoint `nu` passed to the state, the parameters and the earlier stages, and its
+    /// term `Z' (nu' f)'' Z` of the Hessian.
+    fn backward_stage(
+        &mut self,
+        rhs: &mut dyn OdeRhs,
+        p: &[f64],
+        s: usize,
+        i: usize,
+        h: f64,
+    ) -> Result<(), IntegrateError> {
+        let (n, np) = (self.n, self.np);
+        let m = n + np;
+        let tab = self.tableau;
+        let nu = &self.k_bar[i * n..(i + 1) * n];
+        if nu.iter().all(|&v| v == 0.0) {
+            return Ok(());
+        }
+        let jx = &self.jxs[s * n * n..(s + 1) * n * n];
+        let jp = &self.jps[s * n * np..(s + 1) * n * np];
+        for l in 0..n {
+            self.y_bar[l] = jx[l * n..(l + 1) * n]
+                .iter()
+                .zip(nu)
+                .map(|(a, b)| a * b)
+                .sum();
+        }
+        for q in 0..np {
+            self.p_bar[q] += jp[q * n..(q + 1) * n]
+                .iter()
+                .zip(nu)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        }
+        let y = &self.ys[s * n..(s + 1) * n];
+        rhs.rhs_hessian(self.ts[s], y, p, nu, &mut self.stage_hessian)
+            .map_err(|error| IntegrateError::Rhs {
+                t: self.ts[s],
+                error,
+            })?;
+        let z = &self.zs[s * n * m..(s + 1) * n * m];
+        congruence(
+            &self.stage_hessian,
+            z,
+            n,
+            m,
+            &mut self.product,
+            &mut self.hessian,
+        );
+        axpy(1.0, &self.y_bar, &mut self.x_bar_start);
+        for j in 0..i {
+            let a = tab.a[i][j];
+            if a != 0.0 {
+                axpy(h * a, &self.y_bar, &mut self.k_bar[j * n..(j + 1) * n]);
+            }
         }
         Ok(())
     }
