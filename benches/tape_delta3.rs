@@ -13,7 +13,7 @@ mod tape_common;
 use ocp::check::{check_file, CheckOptions};
 use ocp::diag::SourceMap;
 use ocp::lower::lower_model_rhs;
-use ocp::tape::{JacobianStrategy, Tape, TapeWorkspace};
+use ocp::tape::{Function, JacobianStrategy, TapeWorkspace};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -42,7 +42,7 @@ fn time_per_call(rounds: usize, mut f: impl FnMut(usize)) -> f64 {
 
 /// The Delta III dynamics lowered from the model file, and its input vector at
 /// `delta3_point()` (states, controls, then thrust and mass flow as arguments).
-fn lowered_delta3() -> (Tape, Vec<f64>, usize) {
+fn lowered_delta3() -> (Function, Vec<f64>, usize) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/classic/delta3.ocp");
     let mut sources = SourceMap::new();
     let program = match check_file(&root, &CheckOptions::default(), &mut sources) {

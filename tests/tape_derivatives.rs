@@ -5,7 +5,7 @@
 mod tape_common;
 
 use ocp::tape::{
-    compile, Builtin, Graph, Interpolation, NodeId, Op, Outside, Table, Tape, TapeWorkspace,
+    compile, Builtin, Function, Graph, Interpolation, NodeId, Op, Outside, Table, TapeWorkspace,
 };
 use proptest::prelude::*;
 use std::sync::Arc;
@@ -64,7 +64,7 @@ fn point_for(op: Op, raw: &[f64; 3]) -> Option<Vec<f64>> {
 
 /// `op` applied to the inputs directly, and also composed with itself through a smooth inner
 /// map so the chain rule is exercised: outputs `op(x)` and `op(x) * sin(x0) + op(x)^2`.
-fn single_op_tape(op: Op, n: usize) -> Tape {
+fn single_op_tape(op: Op, n: usize) -> Function {
     let mut g = Graph::new(n);
     let inputs: Vec<NodeId> = (0..n).map(|i| g.input(i)).collect();
     let y = g.apply(op, &inputs).expect("arity from fixed_arity");

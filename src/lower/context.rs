@@ -282,7 +282,11 @@ impl<'a> Lowerer<'a> {
     }
 
     /// The tape computing `outputs`, named.
-    pub fn compile(&self, outputs: &[NodeId], names: &[&str]) -> Result<tape::Tape, Diagnostic> {
+    pub fn compile(
+        &self,
+        outputs: &[NodeId],
+        names: &[&str],
+    ) -> Result<tape::Function, Diagnostic> {
         Ok(tape::compile(&self.graph, outputs)
             .map_err(|e| Diagnostic::error("E1002", format!("internal lowering error: {e}")))?
             .with_output_names(names))

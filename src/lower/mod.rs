@@ -32,7 +32,7 @@ pub use model::lower_model_rhs;
 pub use point::lower_phase_functions;
 
 use crate::ir::{self, ParamId, PhaseId};
-use crate::tape::Tape;
+use crate::tape::Function;
 
 /// Where each kind of input sits in a model tape's input vector.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -141,7 +141,7 @@ pub struct MissionItem<'a> {
 /// The mission tape and what its inputs are.
 #[derive(Clone, Debug)]
 pub struct MissionTape {
-    pub tape: Tape,
+    pub tape: Function,
     /// Tape input k is `inputs[k]`; only the inputs the items use, in order of first use
     /// (tau compared exactly).
     pub inputs: Vec<MissionInput>,

@@ -8,7 +8,7 @@ use super::ModelInputs;
 use crate::builtins::BuiltinLibrary;
 use crate::diag::Diagnostic;
 use crate::ir::{ModelId, Program};
-use crate::tape::{Graph, Tape};
+use crate::tape::{Function, Graph};
 
 /// The right-hand side `der x = f(t, x, u, args, params)` of `model` as a tape, with its input
 /// layout. Outputs are named `der_<state>`.
@@ -16,7 +16,7 @@ pub fn lower_model_rhs(
     program: &Program,
     model_id: ModelId,
     library: &BuiltinLibrary,
-) -> Result<(Tape, ModelInputs), Diagnostic> {
+) -> Result<(Function, ModelInputs), Diagnostic> {
     let model = program
         .models
         .get(model_id)

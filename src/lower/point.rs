@@ -9,7 +9,7 @@ use super::PointInputs;
 use crate::builtins::BuiltinLibrary;
 use crate::diag::Diagnostic;
 use crate::ir::{self, PhaseId, Program};
-use crate::tape::{Graph, Tape};
+use crate::tape::{Function, Graph};
 
 /// `exprs` (in the context of the phase's model: `Local::State`, `Control`, `ModelLet`, `Arg`
 /// index that model; `t` is the point's absolute time) as one tape with the inputs of
@@ -20,7 +20,7 @@ pub fn lower_phase_functions(
     exprs: &[&ir::Expr],
     names: &[&str],
     library: &BuiltinLibrary,
-) -> Result<(Tape, PointInputs), Diagnostic> {
+) -> Result<(Function, PointInputs), Diagnostic> {
     let ph = program
         .phases
         .get(phase)

@@ -1,16 +1,21 @@
 //! Evaluation of a tape with caller-owned buffers ([`TapeWorkspace`], sized once per tape):
-//! values; forward mode with many tangent directions in one sweep; reverse mode with one or
-//! many adjoint directions; forward-over-reverse second order (Hessian–vector products of
-//! `w^T f`); and the dense Jacobian fast path. No call allocates, except to build an error.
+//! the sweeps over a [`Tape`] (the layer above the data, beside the Jacobian plan): forward
+//! mode with many tangent directions in one sweep; reverse mode with one or many adjoint
+//! directions; forward-over-reverse second order (Hessian–vector products of `w^T f`); the
+//! dense Jacobian by dense forward or reverse mode; and one instruction's value and partials
+//! (`eval_instr`, which the program of `fused.rs` calls too). No call allocates, except to
+//! build an error. What needs the Jacobian plan (values alone, the sparse-forward Jacobian)
+//! and the check that a workspace belongs to its function are in `function.rs`, the public
+//! entry points; the methods here expect that check done.
 //!
 //! Forward, reverse and second-order modes first run one sweep that computes the values and the
 //! local partials of every instruction into the workspace (see `op.rs` for where those are
-//! defined), then propagate. Values alone ([`Tape::eval`]) and the sparse-forward Jacobian (the
-//! strategy `compile` picks on the models measured, and [`Tape::jacobian_sparse`]) run the
-//! scheduled program of `fused.rs` instead, which computes values, partials and tangents in
-//! one pass. Contributions through a zero local partial are skipped, so that the untaken
-//! branch of a `select` (which may hold a NaN, e.g. `sqrt` of a negative in a guarded branch)
-//! never reaches a derivative.
+//! defined), then propagate. Values alone ([`super::Function::eval`]) and the sparse-forward
+//! Jacobian (the strategy `compile` picks on the models measured, and
+//! [`super::Function::jacobian_sparse`]) run the scheduled program of `fused.rs` instead, which
+//! computes values, partials and tangents in one pass. Contributions through a zero local
+//! partial are skipped, so that the untaken branch of a `select` (which may hold a NaN, e.g.
+//! `sqrt` of a negative in a guarded branch) never reaches a derivative.
 //!
 //! A workspace holds what is the same at every evaluation of its tape (the constants'
 //! slots, constant coefficients and tangents), so it is checked to belong to the tape (by
@@ -20,13 +25,13 @@
 //! first instruction that produced a non-finite value or partial, among those the outputs
 //! really depend on, is located and reported with its span and what went wrong.
 
-use super::compile::{Instr, JacobianStrategy, Tape};
+use super::data::{Instr, Tape};
 use super::op::{tri_index, tri_len, Op, FIRST_ORDER, SECOND_ORDER};
 
 /// A failed evaluation: what went wrong, the source span and the tape instruction.
 pub use crate::diag::EvalError;
 
-fn usage_error(message: String) -> EvalError {
+pub(super) fn usage_error(message: String) -> EvalError {
     EvalError {
         message,
         span: None,
@@ -38,34 +43,29 @@ fn usage_error(message: String) -> EvalError {
 #[derive(Clone, Debug)]
 pub struct TapeWorkspace {
     /// The tape's fingerprint: the workspace holds the tape's constants and seeds.
-    fingerprint: u64,
-    n_slots: usize,
-    max_directions: usize,
-    values: Vec<f64>,
-    d: Vec<f64>,
-    dd: Vec<f64>,
+    pub(super) fingerprint: u64,
+    pub(super) n_slots: usize,
+    pub(super) max_directions: usize,
+    pub(super) values: Vec<f64>,
+    /// Local partials, then (for the Jacobian plan) coefficients and compact tangents.
+    pub(super) d: Vec<f64>,
+    pub(super) dd: Vec<f64>,
     tangents: Vec<f64>,
     adjoints: Vec<f64>,
     adjoint_tangents: Vec<f64>,
-    call_scratch: Vec<f64>,
+    pub(super) call_scratch: Vec<f64>,
 }
 
 impl TapeWorkspace {
-    /// A workspace for `tape`, with room for as many directions as the tape has inputs or
-    /// outputs (enough for full Jacobians and Hessians).
-    pub fn new(tape: &Tape) -> TapeWorkspace {
-        TapeWorkspace::with_directions(tape, tape.n_inputs.max(tape.outputs.len()).max(1))
-    }
-
-    /// A workspace with room for `max_directions` tangent or adjoint directions at once
+    /// A workspace for `tape` with a partials buffer of `partials_len` entries (zero: the
+    /// caller seeds what its Jacobian plan needs) and room for `max_directions` directions
     /// (at least as many as the tape's inputs and outputs).
-    pub fn with_directions(tape: &Tape, max_directions: usize) -> TapeWorkspace {
+    pub(super) fn sized(tape: &Tape, partials_len: usize, max_directions: usize) -> TapeWorkspace {
         let k = max_directions
             .max(tape.n_inputs)
             .max(tape.outputs.len())
             .max(1);
-        let mut d = vec![0.0; tape.jacobian_plan.buffer_len(tape)];
-        tape.jacobian_plan.seed(&mut d);
+        let d = vec![0.0; partials_len];
         let mut values = vec![0.0; tape.n_slots];
         let n_in = tape.n_inputs;
         values[n_in..n_in + tape.constants.len()].copy_from_slice(&tape.constants);
@@ -90,7 +90,7 @@ impl TapeWorkspace {
 }
 
 /// Where the tangent seeds come from.
-enum Seeds<'a> {
+pub(super) enum Seeds<'a> {
     /// The identity over the inputs (one direction per input).
     Identity,
     /// Input-major: `seeds[i * n_directions + k]`.
@@ -99,13 +99,13 @@ enum Seeds<'a> {
 
 /// What was being computed when a non-finite number appeared.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Stage {
+pub(super) enum Stage {
     Value,
     First,
     Second,
 }
 
-fn check_len(what: &str, found: usize, expected: usize) -> Result<(), EvalError> {
+pub(super) fn check_len(what: &str, found: usize, expected: usize) -> Result<(), EvalError> {
     if found != expected {
         return Err(usage_error(format!(
             "{what}: expected {expected} numbers, found {found}"
@@ -115,53 +115,8 @@ fn check_len(what: &str, found: usize, expected: usize) -> Result<(), EvalError>
 }
 
 impl Tape {
-    fn check_workspace(&self, ws: &TapeWorkspace, n_directions: usize) -> Result<(), EvalError> {
-        if ws.fingerprint != self.fingerprint
-            || ws.n_slots != self.n_slots
-            || ws.d.len() != self.jacobian_plan.buffer_len(self)
-        {
-            return Err(usage_error(
-                "workspace was made for another tape".to_string(),
-            ));
-        }
-        if n_directions > ws.max_directions {
-            return Err(usage_error(format!(
-                "{n_directions} directions asked, the workspace has room for {}",
-                ws.max_directions
-            )));
-        }
-        Ok(())
-    }
-
-    /// Values of the outputs at `inputs`.
-    pub fn eval(
-        &self,
-        ws: &mut TapeWorkspace,
-        inputs: &[f64],
-        outputs: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.check_workspace(ws, 1)?;
-        check_len("outputs", outputs.len(), self.outputs.len())?;
-        // The value steps of the scheduled program (see `fused.rs`): faster than the sweep.
-        self.load_inputs(ws, inputs)?;
-        let TapeWorkspace {
-            values,
-            d,
-            dd,
-            call_scratch,
-            ..
-        } = ws;
-        self.jacobian_plan
-            .run_values(self, values, d, dd, call_scratch)?;
-        self.check_output_values(ws)?;
-        self.copy_outputs(ws, outputs);
-        Ok(())
-    }
-
-    /// Forward mode: values and `n_directions` directional derivatives in one sweep.
-    /// `seeds[i * n_directions + k]` is component `i` of direction `k`;
-    /// `out_tangents[m * n_directions + k]` receives the derivative of output `m` along it.
-    pub fn forward(
+    /// Forward mode (see [`super::Function::forward`]), once the workspace is checked.
+    pub(super) fn forward(
         &self,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
@@ -170,7 +125,6 @@ impl Tape {
         outputs: &mut [f64],
         out_tangents: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.check_workspace(ws, n_directions)?;
         check_len("seeds", seeds.len(), self.n_inputs * n_directions)?;
         check_len("outputs", outputs.len(), self.outputs.len())?;
         check_len(
@@ -189,10 +143,8 @@ impl Tape {
         self.check_finite(ws, out_tangents, Stage::First)
     }
 
-    /// Reverse mode with `n_directions` adjoint directions in one sweep:
-    /// `gradients[i * n_directions + k] = sum_m weights[m * n_directions + k] * df_m/dx_i`
-    /// (vector–Jacobian products; with one direction, the gradient of `w^T f`).
-    pub fn reverse(
+    /// Reverse mode (see [`super::Function::reverse`]), once the workspace is checked.
+    pub(super) fn reverse(
         &self,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
@@ -201,7 +153,6 @@ impl Tape {
         outputs: &mut [f64],
         gradients: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.check_workspace(ws, n_directions)?;
         check_len("weights", weights.len(), self.outputs.len() * n_directions)?;
         check_len("outputs", outputs.len(), self.outputs.len())?;
         check_len("gradients", gradients.len(), self.n_inputs * n_directions)?;
@@ -212,153 +163,56 @@ impl Tape {
         self.check_finite(ws, gradients, Stage::First)
     }
 
-    /// Values and the dense Jacobian `jacobian[m * n_inputs + i] = df_m/dx_i`, by the
-    /// strategy chosen at compile time (the integrator's hot loop).
-    pub fn jacobian(
+    /// Values and the dense Jacobian by forward mode with one direction per input, once the
+    /// workspace and the lengths are checked.
+    pub(super) fn jacobian_dense_forward(
         &self,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
         outputs: &mut [f64],
         jacobian: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.jacobian_with(self.strategy, ws, inputs, outputs, jacobian)
+        let n = self.n_inputs;
+        self.sweep::<FIRST_ORDER>(ws, inputs)?;
+        self.copy_outputs(ws, outputs);
+        self.propagate_forward(ws, Seeds::Identity, n);
+        for (row, &s) in self.outputs.iter().enumerate() {
+            let s = s as usize;
+            jacobian[row * n..(row + 1) * n].copy_from_slice(&ws.tangents[s * n..(s + 1) * n]);
+        }
+        self.check_finite(ws, jacobian, Stage::First)
     }
 
-    /// As [`Tape::jacobian`], with the strategy given.
-    pub fn jacobian_with(
+    /// Values and the dense Jacobian by reverse mode with one direction per output, once the
+    /// workspace and the lengths are checked.
+    pub(super) fn jacobian_reverse(
         &self,
-        strategy: JacobianStrategy,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
         outputs: &mut [f64],
         jacobian: &mut [f64],
     ) -> Result<(), EvalError> {
         let (n, m) = (self.n_inputs, self.outputs.len());
-        self.check_workspace(ws, n.max(m))?;
-        check_len("outputs", outputs.len(), m)?;
-        check_len("jacobian", jacobian.len(), m * n)?;
-        match strategy {
-            JacobianStrategy::SparseForward => {
-                // The fast path: one program computes the values too (no sweep).
-                self.sparse_forward(ws, inputs)?;
-                self.copy_outputs(ws, outputs);
-                if !self.jacobian_plan.dense(&ws.d, jacobian) {
-                    return Err(self.diagnose(ws, Stage::First));
-                }
-                return Ok(());
-            }
-            JacobianStrategy::DenseForward => {
-                self.sweep::<FIRST_ORDER>(ws, inputs)?;
-                self.copy_outputs(ws, outputs);
-                self.propagate_forward(ws, Seeds::Identity, n);
-                for (row, &s) in self.outputs.iter().enumerate() {
-                    let s = s as usize;
-                    jacobian[row * n..(row + 1) * n]
-                        .copy_from_slice(&ws.tangents[s * n..(s + 1) * n]);
-                }
-            }
-            JacobianStrategy::Reverse => {
-                self.sweep::<FIRST_ORDER>(ws, inputs)?;
-                self.copy_outputs(ws, outputs);
-                // Identity weights: adjoint direction k seeds output k.
-                ws.adjoints[..self.n_slots * m].fill(0.0);
-                for (row, &s) in self.outputs.iter().enumerate() {
-                    ws.adjoints[s as usize * m + row] += 1.0;
-                }
-                self.reverse_sweep(ws, m);
-                for row in 0..m {
-                    for i in 0..n {
-                        jacobian[row * n + i] = ws.adjoints[i * m + row];
-                    }
-                }
+        self.sweep::<FIRST_ORDER>(ws, inputs)?;
+        self.copy_outputs(ws, outputs);
+        // Identity weights: adjoint direction k seeds output k.
+        ws.adjoints[..self.n_slots * m].fill(0.0);
+        for (row, &s) in self.outputs.iter().enumerate() {
+            ws.adjoints[s as usize * m + row] += 1.0;
+        }
+        self.reverse_sweep(ws, m);
+        for row in 0..m {
+            for i in 0..n {
+                jacobian[row * n + i] = ws.adjoints[i * m + row];
             }
         }
         self.check_finite(ws, jacobian, Stage::First)
     }
 
-    /// Values and the Jacobian's structural nonzeros, in the order of
-    /// [`Tape::jacobian_pattern`] (row by row).
-    pub fn jacobian_sparse(
-        &self,
-        ws: &mut TapeWorkspace,
-        inputs: &[f64],
-        outputs: &mut [f64],
-        values: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.check_workspace(ws, 1)?;
-        check_len("outputs", outputs.len(), self.outputs.len())?;
-        let plan = &self.jacobian_plan;
-        let nnz: usize = self
-            .outputs
-            .iter()
-            .map(|&s| plan.deps_of(s as usize).len())
-            .sum();
-        check_len("jacobian values", values.len(), nnz)?;
-        self.sparse_forward(ws, inputs)?;
-        self.copy_outputs(ws, outputs);
-        let entries = self
-            .outputs
-            .iter()
-            .flat_map(|&s| plan.tangent_of(s as usize));
-        for (v, &at) in values.iter_mut().zip(entries) {
-            *v = ws.d[at as usize];
-        }
-        self.check_finite(ws, values, Stage::First)
-    }
-
-    /// Second order by forward-over-reverse: the gradient of `w^T f` and the Hessian–vector
-    /// products `hv[i * n_directions + k] = sum_j H_ij v[j * n_directions + k]` where `H` is
-    /// the Hessian of `w^T f` (weights `w`, one per output).
+    /// The gradient of `w^T f` and its Hessian times the `k` directions of `seeds`
+    /// (forward-over-reverse), once the workspace is checked.
     #[allow(clippy::too_many_arguments)]
-    pub fn hessian_vector(
-        &self,
-        ws: &mut TapeWorkspace,
-        inputs: &[f64],
-        weights: &[f64],
-        directions: &[f64],
-        n_directions: usize,
-        outputs: &mut [f64],
-        gradient: &mut [f64],
-        hv: &mut [f64],
-    ) -> Result<(), EvalError> {
-        check_len("directions", directions.len(), self.n_inputs * n_directions)?;
-        self.second_order(
-            ws,
-            inputs,
-            weights,
-            Seeds::Given(directions),
-            n_directions,
-            outputs,
-            gradient,
-            hv,
-        )
-    }
-
-    /// The gradient and the dense Hessian (`hessian[i * n_inputs + j]`, both triangles) of
-    /// `w^T f`, by forward-over-reverse with the identity as directions.
-    pub fn hessian(
-        &self,
-        ws: &mut TapeWorkspace,
-        inputs: &[f64],
-        weights: &[f64],
-        outputs: &mut [f64],
-        gradient: &mut [f64],
-        hessian: &mut [f64],
-    ) -> Result<(), EvalError> {
-        self.second_order(
-            ws,
-            inputs,
-            weights,
-            Seeds::Identity,
-            self.n_inputs,
-            outputs,
-            gradient,
-            hessian,
-        )
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn second_order(
+    pub(super) fn second_order(
         &self,
         ws: &mut TapeWorkspace,
         inputs: &[f64],
@@ -369,7 +223,6 @@ impl Tape {
         gradient: &mut [f64],
         hv: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.check_workspace(ws, k)?;
         check_len("weights", weights.len(), self.outputs.len())?;
         check_len("outputs", outputs.len(), self.outputs.len())?;
         check_len("gradient", gradient.len(), self.n_inputs)?;
@@ -435,7 +288,7 @@ impl Tape {
         self.check_finite(ws, hv, Stage::Second)
     }
 
-    fn copy_outputs(&self, ws: &TapeWorkspace, outputs: &mut [f64]) {
+    pub(super) fn copy_outputs(&self, ws: &TapeWorkspace, outputs: &mut [f64]) {
         for (o, &s) in outputs.iter_mut().zip(&self.outputs) {
             *o = ws.values[s as usize];
         }
@@ -443,14 +296,18 @@ impl Tape {
 
     /// The inputs into their slots (the constants' slots are filled when the workspace is
     /// made, and nothing writes them).
-    fn load_inputs(&self, ws: &mut TapeWorkspace, inputs: &[f64]) -> Result<(), EvalError> {
+    pub(super) fn load_inputs(
+        &self,
+        ws: &mut TapeWorkspace,
+        inputs: &[f64],
+    ) -> Result<(), EvalError> {
         check_len("inputs", inputs.len(), self.n_inputs)?;
         ws.values[..self.n_inputs].copy_from_slice(inputs);
         Ok(())
     }
 
     /// Fails with the first non-finite value the outputs depend on, if an output is not finite.
-    fn check_output_values(&self, ws: &TapeWorkspace) -> Result<(), EvalError> {
+    pub(super) fn check_output_values(&self, ws: &TapeWorkspace) -> Result<(), EvalError> {
         for &s in &self.outputs {
             if !ws.values[s as usize].is_finite() {
                 return Err(self.diagnose(ws, Stage::Value));
@@ -481,21 +338,6 @@ impl Tape {
                     self.eval_instr::<ORDER>(instr, values, d, dd, call_scratch)?;
             }
         }
-        self.check_output_values(ws)
-    }
-
-    /// Values, local partials, coefficients and tangents of the sparse-forward plan, in one
-    /// pass (see `jacobian.rs`, `fused.rs`).
-    fn sparse_forward(&self, ws: &mut TapeWorkspace, inputs: &[f64]) -> Result<(), EvalError> {
-        self.load_inputs(ws, inputs)?;
-        let TapeWorkspace {
-            values,
-            d,
-            dd,
-            call_scratch,
-            ..
-        } = ws;
-        self.jacobian_plan.run(self, values, d, dd, call_scratch)?;
         self.check_output_values(ws)
     }
 
@@ -627,7 +469,7 @@ impl Tape {
         }
     }
 
-    fn check_finite(
+    pub(super) fn check_finite(
         &self,
         ws: &TapeWorkspace,
         results: &[f64],
@@ -651,7 +493,7 @@ impl Tape {
 
     /// Cold path: finds the first instruction the outputs depend on (through the branches
     /// taken) whose value, or partial, or second partial is not finite.
-    fn diagnose(&self, ws: &TapeWorkspace, stage: Stage) -> EvalError {
+    pub(super) fn diagnose(&self, ws: &TapeWorkspace, stage: Stage) -> EvalError {
         let mut live = vec![false; self.n_slots];
         for &s in &self.outputs {
             live[s as usize] = true;

@@ -24,7 +24,7 @@
 //! `eval_instr` for the rest); the other steps are products, sums and dot products over the
 //! partials buffer, which also holds the coefficients and the compact tangents.
 
-use super::compile::Tape;
+use super::data::Tape;
 use super::eval::EvalError;
 use super::op::{Op, FIRST_ORDER};
 use std::collections::HashMap;
@@ -923,7 +923,7 @@ mod tests {
     /// Every kind of step, four of a kind at one level (codes of every width), a builtin-free
     /// `Other` (`atan`), a square, a `select` with a NaN in its untaken branch, and an output
     /// that is an input.
-    fn tape_of_every_kind() -> crate::tape::Tape {
+    fn tape_of_every_kind() -> crate::tape::Function {
         let mut g = Graph::new(4);
         let x: Vec<_> = (0..4).map(|i| g.input(i)).collect();
         let mut outs = vec![x[3]];

@@ -27,17 +27,33 @@
 //! local partials, by the operation's own definition (`Op::local`), and for every materialised
 //! slot its coefficients and tangent positions, scheduled together by level. There is no
 //! separate sweep: the values of a Jacobian evaluation come from the same program, and
-//! [`Tape::eval`] runs the program's value steps alone.
+//! [`super::Function::eval`] runs the program's value steps alone.
+//!
+//! The plan is built from a [`Tape`] and runs on it (taken by reference); the
+//! [`super::Function`] owns both.
 //!
 //! A zero partial or coefficient ends its path even if what lies below is NaN, exactly as the
 //! other modes skip contributions through a zero partial (the untaken branch of a `select`).
 
-use super::compile::{JacobianStrategy, Tape};
+use super::data::{Instr, Tape};
 use super::eval::EvalError;
 use super::fused::{term, Program, Step};
 use super::op::{Op, FIRST_ORDER, VALUE_ONLY};
 use super::sparsity::slot_dependencies;
 use std::collections::HashMap;
+
+/// How [`super::Function::jacobian`] computes the dense Jacobian (chosen by
+/// [`super::compile`] from the plan's cost estimate; see docs/performance.md for the
+/// measurements behind it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JacobianStrategy {
+    /// Forward mode restricted to the structural nonzeros of every tangent.
+    SparseForward,
+    /// Forward mode with one dense tangent direction per input, in one sweep.
+    DenseForward,
+    /// Reverse mode with one adjoint direction per output, in one sweep.
+    Reverse,
+}
 
 /// One scalar operation of the coefficient program (built per slot, then turned into steps).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,28 +121,60 @@ pub(crate) struct JacobianPlan {
 impl JacobianPlan {
     pub(crate) fn build(tape: &Tape) -> JacobianPlan {
         let deps = slot_dependencies(tape);
-        let n_slots = tape.n_slots;
-        let first_instr_slot = n_slots - tape.instrs.len();
-        // Uses through nonzero partials (a square `x * x` uses `x` once: see `is_square`).
-        let mut uses = vec![0usize; n_slots];
-        let mut n_partials = 0;
-        for instr in &tape.instrs {
-            for (j, &a) in tape.args_of(instr).iter().enumerate() {
-                if tape.has_partial(instr, j) {
-                    n_partials += 1;
-                    if !(j == 1 && is_square(tape, instr)) {
-                        uses[a as usize] += 1;
-                    }
-                }
+        let (materialised, n_partials) = materialised_slots(tape, &deps);
+        let mut plan = JacobianPlan::with_tangent_ranges(tape, &deps, &materialised, n_partials);
+        // Tangent positions known at compile time (the inputs' are 1).
+        let mut known_tangent: Vec<Option<f64>> = vec![None; plan.deps.len()];
+        for slot in 0..tape.n_inputs {
+            for q in plan.range_of(slot) {
+                known_tangent[q] = Some(1.0);
+                plan.tangent_seeds.push((q as u32, 1.0));
             }
         }
-        let mut is_output = vec![false; n_slots];
-        for &s in &tape.outputs {
-            is_output[s as usize] = true;
+        let mut elimination = Elimination {
+            tape,
+            deps: &deps,
+            materialised: &materialised,
+            next_coef: tape.d_len as u32,
+            known_coef: HashMap::new(),
+            constant_slots: HashMap::new(),
+            coef_ops: Vec::new(),
+        };
+        for (k, instr) in tape.instrs.iter().enumerate() {
+            plan.steps.push(value_step(tape, k));
+            let out = instr.out as usize;
+            if !materialised[out] || out < tape.n_inputs {
+                continue;
+            }
+            elimination.coef_ops.clear();
+            let leaves = elimination.leaves(k, &mut plan.coefficient_seeds);
+            let sources = elimination.sources(leaves);
+            plan.n_operations += elimination.coef_ops.len();
+            for &op in &elimination.coef_ops {
+                plan.push_coef_op(op, &mut elimination.known_coef);
+            }
+            plan.push_tangent_steps(
+                out,
+                &sources,
+                &deps,
+                &elimination.known_coef,
+                &mut known_tangent,
+            );
         }
-        let materialised: Vec<bool> = (0..n_slots)
-            .map(|s| !deps[s].is_empty() && (s < tape.n_inputs || is_output[s] || uses[s] > 1))
-            .collect();
+        plan.n_coefficients = elimination.next_coef as usize - tape.d_len;
+        plan.finish(tape);
+        plan
+    }
+
+    /// A plan with the tangent ranges of the materialised slots (their dependencies) and
+    /// nothing else yet.
+    fn with_tangent_ranges(
+        tape: &Tape,
+        deps: &[Vec<u32>],
+        materialised: &[bool],
+        n_partials: usize,
+    ) -> JacobianPlan {
+        let n_slots = tape.n_slots;
         let mut offsets = Vec::with_capacity(n_slots + 1);
         let mut flat = Vec::new();
         offsets.push(0u32);
@@ -136,178 +184,39 @@ impl JacobianPlan {
             }
             offsets.push(flat.len() as u32);
         }
-        let mut plan = JacobianPlan {
+        let n_positions = flat.len();
+        JacobianPlan {
             offsets,
             deps: flat,
             n_partials,
+            alias: vec![None; n_positions],
             ..JacobianPlan::default()
-        };
+        }
+    }
+
+    /// Places the tangents, then turns the steps into the run-time programs and the dense
+    /// entries of the outputs.
+    fn finish(&mut self, tape: &Tape) {
         let n_inputs = tape.n_inputs;
-        // Values known at compile time: coefficients (by partials-buffer index) and tangent
-        // positions (the inputs' are 1).
-        let mut known_coef: HashMap<u32, f64> = HashMap::new();
-        let mut known_tangent: Vec<Option<f64>> = vec![None; plan.deps.len()];
-        plan.alias = vec![None; plan.deps.len()];
-        for slot in 0..n_inputs {
-            for q in plan.range_of(slot) {
-                known_tangent[q] = Some(1.0);
-                plan.tangent_seeds.push((q as u32, 1.0));
-            }
-        }
-        let constant_of = |slot: u32| -> Option<f64> {
-            let slot = slot as usize;
-            (slot >= n_inputs && slot < first_instr_slot).then(|| tape.constants[slot - n_inputs])
-        };
-        // Partials that are the same at every point: unit ones, and products or quotients by
-        // a constant (computed exactly as the evaluator computes them).
-        let constant_partial = |node: &super::compile::Instr, j: usize| -> Option<f64> {
-            if let Some(unit) = node.op.unit_partial(j) {
-                return Some(unit);
-            }
-            let args = tape.args_of(node);
-            match (node.op, j) {
-                (Op::Mul | Op::MulAdd | Op::MulSub, 0) => constant_of(args[1]),
-                (Op::Mul | Op::MulAdd | Op::MulSub, 1) => constant_of(args[0]),
-                (Op::Div, 0) => constant_of(args[1]).map(|c| 1.0 / c),
-                _ => None,
-            }
-        };
-        let mut next_coef = tape.d_len as u32;
-        let mut constant_slots: HashMap<u64, u32> = HashMap::new();
-        let mut coef_ops: Vec<CoefOp> = Vec::new();
-        for (k, instr) in tape.instrs.iter().enumerate() {
-            plan.steps.push(value_step(tape, k));
-            let out = instr.out as usize;
-            if !materialised[out] || out < tape.n_inputs {
-                continue;
-            }
-            coef_ops.clear();
-            // Leaves (source slot, coefficient) of the tree of eliminated slots under `out`.
-            let mut leaves: Vec<(usize, u32)> = Vec::new();
-            let mut stack: Vec<(usize, Coef)> = vec![(k, Coef::Const(1.0))];
-            while let Some((instr_index, parent)) = stack.pop() {
-                let node = &tape.instrs[instr_index];
-                let square = is_square(tape, node);
-                for (j, &a) in tape.args_of(node).iter().enumerate() {
-                    let a = a as usize;
-                    if !tape.has_partial(node, j) || deps[a].is_empty() || (square && j == 1) {
-                        continue;
-                    }
-                    // The two equal partials of a square as one, doubled: `2 (p x)` is
-                    // `p x + p x` exactly, so this is the sum the two paths would give.
-                    let parent = match parent {
-                        _ if !(square && j == 0) => parent,
-                        Coef::Const(v) => Coef::Const(2.0 * v),
-                        Coef::Buf { index, scale } => Coef::Buf {
-                            index,
-                            scale: 2.0 * scale,
-                        },
-                    };
-                    let partial = node.d_offset + j as u32;
-                    let coef = match (constant_partial(node, j), parent) {
-                        (Some(c), Coef::Const(v)) => Coef::Const(v * c),
-                        (Some(c), Coef::Buf { index, scale }) => Coef::Buf {
-                            index,
-                            scale: scale * c,
-                        },
-                        (None, Coef::Const(0.0)) => Coef::Const(0.0),
-                        (None, Coef::Const(v)) => Coef::Buf {
-                            index: partial,
-                            scale: v,
-                        },
-                        (None, Coef::Buf { index, scale }) => {
-                            let dst = next_coef;
-                            next_coef += 1;
-                            coef_ops.push(CoefOp::Mul {
-                                dst,
-                                a: index,
-                                b: partial,
-                                scale,
-                            });
-                            Coef::Buf {
-                                index: dst,
-                                scale: 1.0,
-                            }
-                        }
-                    };
-                    let coef = match coef {
-                        Coef::Buf { scale: 0.0, .. } => Coef::Const(0.0),
-                        other => other,
-                    };
-                    if materialised[a] {
-                        let index = match coef {
-                            Coef::Const(v) => {
-                                *constant_slots.entry(v.to_bits()).or_insert_with(|| {
-                                    let dst = next_coef;
-                                    next_coef += 1;
-                                    plan.coefficient_seeds.push((dst, v));
-                                    known_coef.insert(dst, v);
-                                    dst
-                                })
-                            }
-                            Coef::Buf { index, scale: 1.0 } => index,
-                            Coef::Buf { index, scale } => {
-                                let dst = next_coef;
-                                next_coef += 1;
-                                coef_ops.push(CoefOp::Scale {
-                                    dst,
-                                    a: index,
-                                    scale,
-                                });
-                                dst
-                            }
-                        };
-                        leaves.push((a, index));
-                    } else {
-                        stack.push((a - first_instr_slot, coef));
-                    }
-                }
-            }
-            // One coefficient per source slot.
-            leaves.sort_by_key(|&(slot, _)| slot);
-            let mut sources: Vec<(usize, u32)> = Vec::new();
-            for (slot, coef) in leaves {
-                match sources.last_mut() {
-                    Some((last, c)) if *last == slot => {
-                        let dst = next_coef;
-                        next_coef += 1;
-                        coef_ops.push(CoefOp::Add {
-                            dst,
-                            a: *c,
-                            b: coef,
-                        });
-                        *c = dst;
-                    }
-                    _ => sources.push((slot, coef)),
-                }
-            }
-            plan.n_operations += coef_ops.len();
-            for &op in &coef_ops {
-                plan.push_coef_op(op, &mut known_coef);
-            }
-            plan.push_tangent_steps(out, &sources, &deps, &known_coef, &mut known_tangent);
-        }
-        plan.n_coefficients = next_coef as usize - tape.d_len;
         // Tangents live in the partials buffer after the coefficients, except positions that
         // are a coefficient (aliased while building).
-        let tangent_base = (tape.d_len + plan.n_coefficients) as u32;
-        plan.location = (0..plan.deps.len())
-            .map(|q| plan.alias[q].unwrap_or(tangent_base + q as u32))
+        let tangent_base = (tape.d_len + self.n_coefficients) as u32;
+        self.location = (0..self.deps.len())
+            .map(|q| self.alias[q].unwrap_or(tangent_base + q as u32))
             .collect();
-        plan.relocate();
+        self.relocate();
         for (row, &slot) in tape.outputs.iter().enumerate() {
-            let range = plan.range_of(slot as usize);
-            for (q, &col) in range.clone().zip(&plan.deps[range]) {
-                plan.dense_entries
-                    .push((plan.location[q], (row * n_inputs) as u32 + col));
+            let range = self.range_of(slot as usize);
+            for (q, &col) in range.clone().zip(&self.deps[range]) {
+                self.dense_entries
+                    .push((self.location[q], (row * n_inputs) as u32 + col));
             }
         }
-        plan.program = Program::schedule(tape, &plan.steps, &plan.terms);
-        let value_steps: Vec<Step> = plan.steps.iter().copied().filter(Step::is_value).collect();
-        plan.values_program = Program::schedule(tape, &value_steps, &[]);
-        plan.steps = Vec::new();
-        plan.terms = Vec::new();
-        plan
+        self.program = Program::schedule(tape, &self.steps, &self.terms);
+        let value_steps: Vec<Step> = self.steps.iter().copied().filter(Step::is_value).collect();
+        self.values_program = Program::schedule(tape, &value_steps, &[]);
+        self.steps = Vec::new();
+        self.terms = Vec::new();
     }
 
     /// Appends the step of one coefficient operation, or folds it if its arguments are known.
@@ -524,10 +433,205 @@ impl JacobianPlan {
     }
 }
 
+/// Which slots get a tangent (inputs, outputs, and slots used more than once through a
+/// nonzero partial, among those that depend on an input), and the number of partials of all
+/// instructions together.
+fn materialised_slots(tape: &Tape, deps: &[Vec<u32>]) -> (Vec<bool>, usize) {
+    let n_slots = tape.n_slots;
+    // Uses through nonzero partials (a square `x * x` uses `x` once: see `is_square`).
+    let mut uses = vec![0usize; n_slots];
+    let mut n_partials = 0;
+    for instr in &tape.instrs {
+        for (j, &a) in tape.args_of(instr).iter().enumerate() {
+            if tape.has_partial(instr, j) {
+                n_partials += 1;
+                if !(j == 1 && is_square(tape, instr)) {
+                    uses[a as usize] += 1;
+                }
+            }
+        }
+    }
+    let mut is_output = vec![false; n_slots];
+    for &s in &tape.outputs {
+        is_output[s as usize] = true;
+    }
+    let materialised = (0..n_slots)
+        .map(|s| !deps[s].is_empty() && (s < tape.n_inputs || is_output[s] || uses[s] > 1))
+        .collect();
+    (materialised, n_partials)
+}
+
+/// The value of `slot` if it is a constant's.
+fn constant_of(tape: &Tape, slot: u32) -> Option<f64> {
+    let (slot, n_inputs) = (slot as usize, tape.n_inputs);
+    let first_instr_slot = tape.n_slots - tape.instrs.len();
+    (slot >= n_inputs && slot < first_instr_slot).then(|| tape.constants[slot - n_inputs])
+}
+
+/// Partial `j` of `node` if it is the same at every point: a unit one, or a product or
+/// quotient by a constant (computed exactly as the evaluator computes it).
+fn constant_partial(tape: &Tape, node: &Instr, j: usize) -> Option<f64> {
+    if let Some(unit) = node.op.unit_partial(j) {
+        return Some(unit);
+    }
+    let args = tape.args_of(node);
+    match (node.op, j) {
+        (Op::Mul | Op::MulAdd | Op::MulSub, 0) => constant_of(tape, args[1]),
+        (Op::Mul | Op::MulAdd | Op::MulSub, 1) => constant_of(tape, args[0]),
+        (Op::Div, 0) => constant_of(tape, args[1]).map(|c| 1.0 / c),
+        _ => None,
+    }
+}
+
+/// The elimination of single-use slots while the plan is built: the coefficient buffer
+/// entries handed out so far and what is known of them, and the coefficient operations of the
+/// materialised slot being planned.
+struct Elimination<'a> {
+    tape: &'a Tape,
+    deps: &'a [Vec<u32>],
+    materialised: &'a [bool],
+    /// The next free coefficient entry of the partials buffer.
+    next_coef: u32,
+    /// Coefficients known at compile time, by partials-buffer index.
+    known_coef: HashMap<u32, f64>,
+    /// The entry of each constant coefficient (by its bits), seeded once.
+    constant_slots: HashMap<u64, u32>,
+    /// The coefficient operations of the current materialised slot, in order.
+    coef_ops: Vec<CoefOp>,
+}
+
+impl Elimination<'_> {
+    fn new_coef(&mut self) -> u32 {
+        let dst = self.next_coef;
+        self.next_coef += 1;
+        dst
+    }
+
+    /// The leaves (source slot, coefficient entry) of the tree of eliminated slots under the
+    /// output of instruction `k`, in the order the walk reaches them; constant coefficients
+    /// new to the plan are appended to `coefficient_seeds`.
+    fn leaves(&mut self, k: usize, coefficient_seeds: &mut Vec<(u32, f64)>) -> Vec<(usize, u32)> {
+        let tape = self.tape;
+        let first_instr_slot = tape.n_slots - tape.instrs.len();
+        let mut leaves: Vec<(usize, u32)> = Vec::new();
+        let mut stack: Vec<(usize, Coef)> = vec![(k, Coef::Const(1.0))];
+        while let Some((instr_index, parent)) = stack.pop() {
+            let node = &tape.instrs[instr_index];
+            let square = is_square(tape, node);
+            for (j, &a) in tape.args_of(node).iter().enumerate() {
+                let a = a as usize;
+                if !tape.has_partial(node, j) || self.deps[a].is_empty() || (square && j == 1) {
+                    continue;
+                }
+                // The two equal partials of a square as one, doubled: `2 (p x)` is
+                // `p x + p x` exactly, so this is the sum the two paths would give.
+                let parent = match parent {
+                    _ if !(square && j == 0) => parent,
+                    Coef::Const(v) => Coef::Const(2.0 * v),
+                    Coef::Buf { index, scale } => Coef::Buf {
+                        index,
+                        scale: 2.0 * scale,
+                    },
+                };
+                let coef = self.chain(parent, node, j);
+                if self.materialised[a] {
+                    let index = self.coefficient_entry(coef, coefficient_seeds);
+                    leaves.push((a, index));
+                } else {
+                    stack.push((a - first_instr_slot, coef));
+                }
+            }
+        }
+        leaves
+    }
+
+    /// The coefficient of the path `parent` continued through partial `j` of `node`.
+    fn chain(&mut self, parent: Coef, node: &Instr, j: usize) -> Coef {
+        let partial = node.d_offset + j as u32;
+        let coef = match (constant_partial(self.tape, node, j), parent) {
+            (Some(c), Coef::Const(v)) => Coef::Const(v * c),
+            (Some(c), Coef::Buf { index, scale }) => Coef::Buf {
+                index,
+                scale: scale * c,
+            },
+            (None, Coef::Const(0.0)) => Coef::Const(0.0),
+            (None, Coef::Const(v)) => Coef::Buf {
+                index: partial,
+                scale: v,
+            },
+            (None, Coef::Buf { index, scale }) => {
+                let dst = self.new_coef();
+                self.coef_ops.push(CoefOp::Mul {
+                    dst,
+                    a: index,
+                    b: partial,
+                    scale,
+                });
+                Coef::Buf {
+                    index: dst,
+                    scale: 1.0,
+                }
+            }
+        };
+        match coef {
+            Coef::Buf { scale: 0.0, .. } => Coef::Const(0.0),
+            other => other,
+        }
+    }
+
+    /// The partials-buffer entry holding `coef` at a leaf: one seeded entry per constant
+    /// value, the entry itself when unscaled, else a new scaled entry.
+    fn coefficient_entry(&mut self, coef: Coef, coefficient_seeds: &mut Vec<(u32, f64)>) -> u32 {
+        match coef {
+            Coef::Const(v) => {
+                if let Some(&dst) = self.constant_slots.get(&v.to_bits()) {
+                    return dst;
+                }
+                let dst = self.new_coef();
+                self.constant_slots.insert(v.to_bits(), dst);
+                coefficient_seeds.push((dst, v));
+                self.known_coef.insert(dst, v);
+                dst
+            }
+            Coef::Buf { index, scale: 1.0 } => index,
+            Coef::Buf { index, scale } => {
+                let dst = self.new_coef();
+                self.coef_ops.push(CoefOp::Scale {
+                    dst,
+                    a: index,
+                    scale,
+                });
+                dst
+            }
+        }
+    }
+
+    /// One coefficient per source slot: the leaves sorted by slot, those of one slot summed.
+    fn sources(&mut self, mut leaves: Vec<(usize, u32)>) -> Vec<(usize, u32)> {
+        leaves.sort_by_key(|&(slot, _)| slot);
+        let mut sources: Vec<(usize, u32)> = Vec::new();
+        for (slot, coef) in leaves {
+            match sources.last_mut() {
+                Some((last, c)) if *last == slot => {
+                    let dst = self.new_coef();
+                    self.coef_ops.push(CoefOp::Add {
+                        dst,
+                        a: *c,
+                        b: coef,
+                    });
+                    *c = dst;
+                }
+                _ => sources.push((slot, coef)),
+            }
+        }
+        sources
+    }
+}
+
 /// Whether `instr` multiplies a slot by itself (`x * x`, `x * x + c`, `x * x - c`): its
 /// partials with respect to its first two arguments are both `x`, so the Jacobian plan takes
 /// them as one partial, doubled.
-fn is_square(tape: &Tape, instr: &super::compile::Instr) -> bool {
+fn is_square(tape: &Tape, instr: &Instr) -> bool {
     let args = tape.args_of(instr);
     matches!(instr.op, Op::Mul | Op::MulAdd | Op::MulSub) && args[0] == args[1]
 }

@@ -1,24 +1,32 @@
 //! Expression graphs and automatic-differentiation tapes.
 //!
 //! Build expressions with a [`Graph`] (hash-consed, constant-folded), choose outputs and
-//! [`compile`] them into a flat [`Tape`], then evaluate with a [`TapeWorkspace`] sized once:
-//! values ([`Tape::eval`]), forward mode with many directions ([`Tape::forward`]), reverse
-//! mode ([`Tape::reverse`]), dense or sparse Jacobians ([`Tape::jacobian`],
-//! [`Tape::jacobian_sparse`]), forward-over-reverse second order ([`Tape::hessian_vector`],
-//! [`Tape::hessian`]) and structural sparsity ([`Tape::jacobian_pattern`],
-//! [`Tape::hessian_pattern`]).
+//! [`compile`] them into a [`Function`], then evaluate with a [`TapeWorkspace`] sized once:
+//! values ([`Function::eval`]), forward mode with many directions ([`Function::forward`]),
+//! reverse mode ([`Function::reverse`]), dense or sparse Jacobians ([`Function::jacobian`],
+//! [`Function::jacobian_sparse`]), forward-over-reverse second order
+//! ([`Function::hessian_vector`], [`Function::hessian`]) and structural sparsity
+//! ([`Function::jacobian_pattern`], [`Function::hessian_pattern`]).
 //!
-//! Files: `op.rs` (every operation's value and derivatives, in one place), `table.rs`
-//! (interpolation tables), `builtin.rs` (the [`Builtin`] trait), `graph.rs` (the DAG
-//! builder), `compile.rs` (the flat tape), `eval.rs` (evaluation), `jacobian.rs` (the
-//! sparse-forward Jacobian fast path), `fused.rs` (the scheduled program that runs it, and the
-//! values alone), `sparsity.rs` (patterns), `print.rs` (the printout).
+//! Files, in layers (a file uses only files of its own layer or below, never above):
+//! * operations: `op.rs` (every operation's value and derivatives, `op/local.rs` the
+//!   formulas), `table.rs` (interpolation tables), `builtin.rs` (the [`Builtin`] trait);
+//! * data: `graph.rs` (the DAG builder), `data.rs` (the flat [`Tape`]: instructions,
+//!   constants, outputs, names), `print.rs` (the tape's printout);
+//! * analyses and evaluation, which take a `&Tape`: `sparsity.rs` (dependencies and
+//!   patterns), `eval.rs` (the workspace, the sweeps, one instruction's value and partials),
+//!   `fused.rs` (the scheduled program that runs the Jacobian plan, and the values alone),
+//!   `jacobian.rs` (the sparse-forward Jacobian plan, and the [`JacobianStrategy`]);
+//! * the function: `function.rs` (a [`Function`] owns a tape, its plan and its strategy, and
+//!   offers the evaluation methods) and `compile.rs` (graph → tape → function).
 //!
 //! This module knows nothing of the language: it takes plain numbers and `diag::Span`s.
 
 mod builtin;
 mod compile;
+mod data;
 mod eval;
+mod function;
 mod fused;
 mod graph;
 mod jacobian;
@@ -28,9 +36,12 @@ mod sparsity;
 mod table;
 
 pub use builtin::Builtin;
-pub use compile::{compile, Instr, JacobianStrategy, Tape};
+pub use compile::compile;
+pub use data::{Instr, Tape};
 pub use eval::{EvalError, TapeWorkspace};
+pub use function::Function;
 pub use graph::{BuiltinId, Graph, GraphError, Node, NodeId, NodeKind, TableId};
+pub use jacobian::JacobianStrategy;
 pub use op::{
     format_number, tri_index, tri_len, Op, FIRST_ORDER, PURE_OPS, SECOND_ORDER, VALUE_ONLY,
 };

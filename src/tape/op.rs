@@ -1,13 +1,16 @@
-//! The elementary operations of the tape: each one's value, first partials and second partials,
-//! defined side by side in one `match` ([`Op::local`]), plus its structural derivative pattern
-//! and the words used to explain a domain error. Adding an operation touches this file only
-//! (and the graph builder's convenience method, if it wants one).
+//! The elementary operations of the tape: each one's value, first partials and second partials
+//! (one function per operation in `op/local.rs`, dispatched by one `match` in [`Op::local`]),
+//! plus its structural derivative pattern and the words used to explain a domain error.
+//! Adding an operation touches this file and `op/local.rs` only (and the graph builder's
+//! convenience method, if it wants one).
 //!
 //! Tables and builtins are operations too, but their derivatives live with their data
 //! (`table.rs`, the `Builtin` trait); this file only names them.
 //!
 //! Conventions: partials are with respect to the arguments in order; second partials are the
 //! lower triangle of the symmetric matrix, row-major: (0,0), (1,0), (1,1), (2,0), (2,1), (2,2).
+
+mod local;
 
 use std::fmt;
 
@@ -211,345 +214,32 @@ impl Op {
     #[inline(always)]
     pub fn local<const ORDER: u8>(&self, x: &[f64; 3], d: &mut [f64; 3], dd: &mut [f64; 6]) -> f64 {
         use Op::*;
-        let first = ORDER >= FIRST_ORDER;
-        let second = ORDER >= SECOND_ORDER;
-        match *self {
-            Neg => {
-                if first {
-                    d[0] = -1.0;
-                }
-                if second {
-                    dd[0] = 0.0;
-                }
-                -x[0]
-            }
-            Sqrt => {
-                let s = x[0].sqrt();
-                if first {
-                    d[0] = 0.5 / s;
-                }
-                if second {
-                    dd[0] = -0.25 / (s * x[0]);
-                }
-                s
-            }
-            Exp => {
-                let e = x[0].exp();
-                if first {
-                    d[0] = e;
-                }
-                if second {
-                    dd[0] = e;
-                }
-                e
-            }
-            Log => {
-                if first {
-                    d[0] = 1.0 / x[0];
-                }
-                if second {
-                    dd[0] = -1.0 / (x[0] * x[0]);
-                }
-                x[0].ln()
-            }
-            Sin => {
-                let (s, c) = x[0].sin_cos();
-                if first {
-                    d[0] = c;
-                }
-                if second {
-                    dd[0] = -s;
-                }
-                s
-            }
-            Cos => {
-                let (s, c) = x[0].sin_cos();
-                if first {
-                    d[0] = -s;
-                }
-                if second {
-                    dd[0] = -c;
-                }
-                c
-            }
-            Tan => {
-                let t = x[0].tan();
-                let sec2 = 1.0 + t * t;
-                if first {
-                    d[0] = sec2;
-                }
-                if second {
-                    dd[0] = 2.0 * t * sec2;
-                }
-                t
-            }
-            Asin | Acos => {
-                let sign = if *self == Asin { 1.0 } else { -1.0 };
-                let q = 1.0 - x[0] * x[0];
-                if first {
-                    d[0] = sign / q.sqrt();
-                }
-                if second {
-                    dd[0] = sign * x[0] / (q * q.sqrt());
-                }
-                if *self == Asin {
-                    x[0].asin()
-                } else {
-                    x[0].acos()
-                }
-            }
-            Atan => {
-                let q = 1.0 + x[0] * x[0];
-                if first {
-                    d[0] = 1.0 / q;
-                }
-                if second {
-                    dd[0] = -2.0 * x[0] / (q * q);
-                }
-                x[0].atan()
-            }
-            Abs => {
-                if first {
-                    d[0] = if x[0] > 0.0 {
-                        1.0
-                    } else if x[0] < 0.0 {
-                        -1.0
-                    } else {
-                        0.0
-                    };
-                }
-                if second {
-                    dd[0] = 0.0;
-                }
-                x[0].abs()
-            }
-            Powi(n) => {
-                if first {
-                    d[0] = if n == 0 {
-                        0.0
-                    } else {
-                        n as f64 * x[0].powi(n - 1)
-                    };
-                }
-                if second {
-                    dd[0] = if n == 0 || n == 1 {
-                        0.0
-                    } else {
-                        (n as f64) * ((n - 1) as f64) * x[0].powi(n - 2)
-                    };
-                }
-                x[0].powi(n)
-            }
-            Not => {
-                if first {
-                    d[0] = 0.0;
-                }
-                if second {
-                    dd[0] = 0.0;
-                }
-                if x[0].is_nan() {
-                    f64::NAN
-                } else {
-                    truth(x[0] == 0.0)
-                }
-            }
-            Add | Sub => {
-                let sign = if *self == Add { 1.0 } else { -1.0 };
-                if first {
-                    d[0] = 1.0;
-                    d[1] = sign;
-                }
-                if second {
-                    dd[..3].fill(0.0);
-                }
-                x[0] + sign * x[1]
-            }
-            Mul => {
-                if first {
-                    d[0] = x[1];
-                    d[1] = x[0];
-                }
-                if second {
-                    dd[0] = 0.0;
-                    dd[1] = 1.0;
-                    dd[2] = 0.0;
-                }
-                x[0] * x[1]
-            }
-            MulAdd | MulSub => {
-                let sign = if *self == MulAdd { 1.0 } else { -1.0 };
-                if first {
-                    d[0] = x[1];
-                    d[1] = x[0];
-                    d[2] = sign;
-                }
-                if second {
-                    *dd = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
-                }
-                x[0] * x[1] + sign * x[2]
-            }
-            Div => {
-                let inv = 1.0 / x[1];
-                let q = x[0] * inv;
-                if first {
-                    d[0] = inv;
-                    d[1] = -q * inv;
-                }
-                if second {
-                    dd[0] = 0.0;
-                    dd[1] = -inv * inv;
-                    dd[2] = 2.0 * q * inv * inv;
-                }
-                q
-            }
-            Powf => {
-                let (a, b) = (x[0], x[1]);
-                let p = a.powf(b);
-                // At a = 0 the terms with ln(a) are taken at their limit a -> 0+ (0 for b > 0),
-                // so that a constant exponent does not poison the base's derivative.
-                let ln_a = if a == 0.0 { 0.0 } else { a.ln() };
-                if first {
-                    d[0] = b * a.powf(b - 1.0);
-                    d[1] = p * ln_a;
-                }
-                if second {
-                    dd[0] = b * (b - 1.0) * a.powf(b - 2.0);
-                    dd[1] = if a == 0.0 {
-                        0.0
-                    } else {
-                        a.powf(b - 1.0) * (1.0 + b * ln_a)
-                    };
-                    dd[2] = p * ln_a * ln_a;
-                }
-                p
-            }
-            Atan2 => {
-                let (y, xx) = (x[0], x[1]);
-                let r2 = y * y + xx * xx;
-                if first {
-                    d[0] = xx / r2;
-                    d[1] = -y / r2;
-                }
-                if second {
-                    let r4 = r2 * r2;
-                    dd[0] = -2.0 * xx * y / r4;
-                    dd[1] = (y * y - xx * xx) / r4;
-                    dd[2] = 2.0 * xx * y / r4;
-                }
-                y.atan2(xx)
-            }
-            Hypot => {
-                let (a, b) = (x[0], x[1]);
-                let h = a.hypot(b);
-                if first {
-                    d[0] = a / h;
-                    d[1] = b / h;
-                }
-                if second {
-                    let h3 = h * h * h;
-                    dd[0] = b * b / h3;
-                    dd[1] = -a * b / h3;
-                    dd[2] = a * a / h3;
-                }
-                h
-            }
-            Min | Max => {
-                let (a, b) = (x[0], x[1]);
-                let take_a = if *self == Min { a <= b } else { a >= b };
-                if first {
-                    d[0] = truth(take_a);
-                    d[1] = truth(!take_a);
-                }
-                if second {
-                    dd[..3].fill(0.0);
-                }
-                if a.is_nan() || b.is_nan() {
-                    f64::NAN
-                } else if take_a {
-                    a
-                } else {
-                    b
-                }
-            }
-            SmoothAbs => {
-                let (v, e) = (x[0], x[1]);
-                let s = (v * v + e * e).sqrt();
-                if first {
-                    d[0] = v / s;
-                    d[1] = e / s;
-                }
-                if second {
-                    let s3 = s * s * s;
-                    dd[0] = e * e / s3;
-                    dd[1] = -v * e / s3;
-                    dd[2] = v * v / s3;
-                }
-                s
-            }
-            Lt | Le | Eq | Ne | And | Or => {
-                let (a, b) = (x[0], x[1]);
-                if first {
-                    d[..2].fill(0.0);
-                }
-                if second {
-                    dd[..3].fill(0.0);
-                }
-                if a.is_nan() || b.is_nan() {
-                    // A comparison with NaN has no truth value: propagate, do not pick a branch.
-                    return f64::NAN;
-                }
-                truth(match *self {
-                    Lt => a < b,
-                    Le => a <= b,
-                    Eq => a == b,
-                    Ne => a != b,
-                    And => a != 0.0 && b != 0.0,
-                    _ => a != 0.0 || b != 0.0,
-                })
-            }
-            Select => {
-                let take_a = x[0] != 0.0;
-                if first {
-                    d[0] = 0.0;
-                    d[1] = truth(take_a);
-                    d[2] = truth(!take_a);
-                }
-                if second {
-                    dd[..6].fill(0.0);
-                }
-                if x[0].is_nan() {
-                    f64::NAN
-                } else if take_a {
-                    x[1]
-                } else {
-                    x[2]
-                }
-            }
-            SmoothMax | SmoothMin => {
-                // f = (a + b + sign * s) / 2, s = sqrt(delta^2 + eps^2), delta = a - b.
-                let sign = if *self == SmoothMax { 1.0 } else { -1.0 };
-                let (a, b, e) = (x[0], x[1], x[2]);
-                let delta = a - b;
-                let s = (delta * delta + e * e).sqrt();
-                if first {
-                    d[0] = 0.5 * (1.0 + sign * delta / s);
-                    d[1] = 0.5 * (1.0 - sign * delta / s);
-                    d[2] = 0.5 * sign * e / s;
-                }
-                if second {
-                    let s3 = s * s * s;
-                    let s_dd = 0.5 * sign * e * e / s3; // d2 s / d delta2, halved and signed
-                    let s_de = -0.5 * sign * delta * e / s3;
-                    let s_ee = 0.5 * sign * delta * delta / s3;
-                    dd[0] = s_dd; // (a, a)
-                    dd[1] = -s_dd; // (b, a)
-                    dd[2] = s_dd; // (b, b)
-                    dd[3] = s_de; // (eps, a)
-                    dd[4] = -s_de; // (eps, b)
-                    dd[5] = s_ee; // (eps, eps)
-                }
-                0.5 * (a + b + sign * s)
-            }
+        let op = *self;
+        match op {
+            Neg => local::neg::<ORDER>(x, d, dd),
+            Sqrt => local::sqrt::<ORDER>(x, d, dd),
+            Exp => local::exp::<ORDER>(x, d, dd),
+            Log => local::log::<ORDER>(x, d, dd),
+            Sin => local::sin::<ORDER>(x, d, dd),
+            Cos => local::cos::<ORDER>(x, d, dd),
+            Tan => local::tan::<ORDER>(x, d, dd),
+            Asin | Acos => local::asin_acos::<ORDER>(op, x, d, dd),
+            Atan => local::atan::<ORDER>(x, d, dd),
+            Abs => local::abs::<ORDER>(x, d, dd),
+            Powi(n) => local::powi::<ORDER>(n, x, d, dd),
+            Not => local::not::<ORDER>(x, d, dd),
+            Add | Sub => local::add_sub::<ORDER>(op, x, d, dd),
+            Mul => local::mul::<ORDER>(x, d, dd),
+            MulAdd | MulSub => local::mul_add_sub::<ORDER>(op, x, d, dd),
+            Div => local::div::<ORDER>(x, d, dd),
+            Powf => local::powf::<ORDER>(x, d, dd),
+            Atan2 => local::atan2::<ORDER>(x, d, dd),
+            Hypot => local::hypot::<ORDER>(x, d, dd),
+            Min | Max => local::min_max::<ORDER>(op, x, d, dd),
+            SmoothAbs => local::smooth_abs::<ORDER>(x, d, dd),
+            Lt | Le | Eq | Ne | And | Or => local::condition::<ORDER>(op, x, d, dd),
+            Select => local::select::<ORDER>(x, d, dd),
+            SmoothMax | SmoothMin => local::smooth_max_min::<ORDER>(op, x, d, dd),
             Table(_) | Builtin(_) => f64::NAN,
         }
     }

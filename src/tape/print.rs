@@ -1,8 +1,9 @@
-//! The readable printout of a compiled tape (`impl Display for Tape`), stable for snapshot
+//! The readable printout of a compiled tape (`impl Display for Tape`; a `Function`
+//! prints its tape), stable for snapshot
 //! tests: one line per slot (`%3 = mul %0 %1`), constants in shortest round-trip form (they
 //! read back exactly), tables and builtins by name, then the outputs.
 
-use super::compile::Tape;
+use super::data::Tape;
 use super::op::format_number;
 use std::fmt;
 

@@ -1,12 +1,13 @@
-//! Structural sparsity of a tape: which inputs each slot depends on through derivatives, the
-//! Jacobian pattern (outputs x inputs) and the Hessian pattern of `w^T f` for any weights `w`.
+//! Structural sparsity of a tape: which inputs each slot depends on through derivatives
+//! (which the Jacobian plan builds on, and from which `Function::jacobian_pattern` reads the
+//! Jacobian pattern, outputs x inputs) and the Hessian pattern of `w^T f` for any weights `w`.
 //!
 //! "Structural" means: an entry outside the pattern is zero at every point; an entry inside
 //! may happen to be zero. Conditions (comparisons, `and`, `or`, `not`) and the condition of a
 //! `select` carry no derivative, so they add no dependency; both branches of a `select` do
 //! (the branch taken may change from one point to the next).
 
-use super::compile::Tape;
+use super::data::Tape;
 
 /// A sparsity pattern in compressed sparse row form: the columns of row `r` are
 /// `cols[row_offsets[r]..row_offsets[r + 1]]`, strictly increasing.
@@ -39,7 +40,7 @@ impl SparsityPattern {
             .collect()
     }
 
-    fn from_rows(n_cols: usize, rows: Vec<Vec<usize>>) -> SparsityPattern {
+    pub(super) fn from_rows(n_cols: usize, rows: Vec<Vec<usize>>) -> SparsityPattern {
         let mut row_offsets = vec![0];
         let mut cols = Vec::new();
         for row in &rows {
@@ -115,22 +116,6 @@ fn union(a: &[u32], b: &[u32]) -> Vec<u32> {
 }
 
 impl Tape {
-    /// The structural pattern of the Jacobian (n_outputs x n_inputs).
-    pub fn jacobian_pattern(&self) -> SparsityPattern {
-        let plan = &self.jacobian_plan;
-        let rows = self
-            .outputs
-            .iter()
-            .map(|&s| {
-                plan.deps_of(s as usize)
-                    .iter()
-                    .map(|&c| c as usize)
-                    .collect()
-            })
-            .collect();
-        SparsityPattern::from_rows(self.n_inputs, rows)
-    }
-
     /// The structural pattern of the lower triangle (row >= col) of the Hessian of `w^T f`
     /// (n_inputs x n_inputs), valid for every weight vector `w`.
     pub fn hessian_pattern(&self) -> SparsityPattern {

@@ -1212,7 +1212,7 @@ fn piece_vars(c: &ControlGrid, piece: &(f64, f64, super::controls::Piece)) -> Ve
     }
 }
 
-fn tape_uses_input(tape: &crate::tape::Tape, input: usize) -> bool {
+fn tape_uses_input(tape: &crate::tape::Function, input: usize) -> bool {
     let pattern = tape.jacobian_pattern();
     (0..pattern.n_rows).any(|r| pattern.contains(r, input))
 }

@@ -11,12 +11,12 @@
 
 use crate::integrate::{OdeRhs, RhsError};
 use crate::lower::ModelInputs;
-use crate::tape::{EvalError, Tape, TapeWorkspace};
+use crate::tape::{EvalError, Function, TapeWorkspace};
 
 /// A model's lowered right-hand side as an `OdeRhs`.
 #[derive(Debug)]
 pub struct ModelRhs {
-    tape: Tape,
+    tape: Function,
     workspace: TapeWorkspace,
     n_states: usize,
     n_params: usize,
@@ -38,7 +38,7 @@ pub struct LayoutMismatch {
 
 impl ModelRhs {
     /// Wraps a tape from `lower::lower_model_rhs` with its input layout.
-    pub fn new(tape: Tape, layout: &ModelInputs) -> Result<ModelRhs, LayoutMismatch> {
+    pub fn new(tape: Function, layout: &ModelInputs) -> Result<ModelRhs, LayoutMismatch> {
         if tape.n_inputs() != layout.len() || tape.n_outputs() != layout.n_states {
             return Err(LayoutMismatch {
                 tape_inputs: tape.n_inputs(),
@@ -59,7 +59,7 @@ impl ModelRhs {
         })
     }
 
-    pub fn tape(&self) -> &Tape {
+    pub fn tape(&self) -> &Function {
         &self.tape
     }
 

@@ -11,7 +11,7 @@
 //! build an error. Knows nothing of shooting nodes or NLP rows.
 
 use crate::integrate::{OdeRhs, RhsError};
-use crate::tape::{EvalError, Tape, TapeWorkspace};
+use crate::tape::{EvalError, Function, TapeWorkspace};
 
 /// How one control behaves on the current sub-interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,7 +45,7 @@ impl ControlLaw {
 
 #[derive(Debug)]
 pub struct PhaseRhs {
-    tape: Tape,
+    tape: Function,
     workspace: TapeWorkspace,
     n_model_states: usize,
     n_quadratures: usize,
@@ -75,7 +75,7 @@ impl PhaseRhs {
     /// `tape` has inputs `[t, x (n_model_states), u (n_controls), params (n_params)]` and outputs
     /// `[der x..., integrands...]`; `n_q` is the number of control-value slots in `p`.
     pub fn new(
-        tape: Tape,
+        tape: Function,
         n_model_states: usize,
         n_controls: usize,
         n_params: usize,
@@ -117,7 +117,7 @@ impl PhaseRhs {
         self.n_q
     }
 
-    pub fn tape(&self) -> &Tape {
+    pub fn tape(&self) -> &Function {
         &self.tape
     }
 

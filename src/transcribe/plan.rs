@@ -7,7 +7,7 @@ use super::controls::ControlGrid;
 use super::layout::{Rows, Variables};
 use super::phase_rhs::ControlLaw;
 use crate::lower::{MissionInput, PointInputs};
-use crate::tape::Tape;
+use crate::tape::Function;
 
 /// One phase of the mission as transcribed.
 #[derive(Debug)]
@@ -38,12 +38,12 @@ pub struct PhasePlan {
     /// Index of each quadrature's integrand in the mission tape's integrand list.
     pub integrand_ids: Vec<usize>,
     /// `[der x..., integrands...]` over the point layout.
-    pub rhs_tape: Tape,
+    pub rhs_tape: Function,
     /// `[path..., node bounds...]` over the point layout, when the phase has any.
-    pub point_tape: Option<Tape>,
+    pub point_tape: Option<Function>,
     pub n_path: usize,
     /// The guessed control laws (one output per control) over the point layout.
-    pub guess_tape: Tape,
+    pub guess_tape: Function,
     /// Which controls have a guess law (the others start at a default value).
     pub control_guessed: Vec<bool>,
     pub layout: PointInputs,
@@ -68,7 +68,7 @@ pub enum StartRule {
 
 #[derive(Debug)]
 pub struct StartValues {
-    pub tape: Tape,
+    pub tape: Function,
     pub inputs: Vec<MissionInput>,
     pub rules: Vec<StartRule>,
 }
@@ -118,7 +118,7 @@ pub struct Group {
 /// The mission tape and where its inputs and outputs go.
 #[derive(Debug)]
 pub struct MissionGroup {
-    pub tape: Tape,
+    pub tape: Function,
     pub inputs: Vec<MissionInput>,
     /// Each input as an affine function of the variables (mission-block copies when separable).
     pub input_affine: Vec<Affine>,

@@ -9,7 +9,7 @@ use ocp::check::check_source;
 use ocp::diag::SourceMap;
 use ocp::ir::{self, eval_const, EvalEnv, PhaseId, Program, TimeSpec};
 use ocp::lower::{constraint_function, MissionInput, MissionItem, PointInputs};
-use ocp::tape::{Tape, TapeWorkspace};
+use ocp::tape::{Function, TapeWorkspace};
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
@@ -356,7 +356,7 @@ pub fn random_mission_point(program: &Program, inputs: &[MissionInput], rng: &mu
         .collect()
 }
 
-pub fn eval(tape: &Tape, x: &[f64]) -> Vec<f64> {
+pub fn eval(tape: &Function, x: &[f64]) -> Vec<f64> {
     let mut ws = TapeWorkspace::new(tape);
     let mut out = vec![0.0; tape.n_outputs()];
     if let Err(e) = tape.eval(&mut ws, x, &mut out) {
@@ -369,7 +369,7 @@ pub fn eval(tape: &Tape, x: &[f64]) -> Vec<f64> {
 /// (r, i) is compared as the change of output r for a relative change of input i, against
 /// `rel` times the largest such change of row r plus |f_r| (rows mix inputs of very
 /// different sizes: metres of radius and radians of latitude).
-pub fn check_jacobian(tape: &Tape, x: &[f64], rel: f64) -> Result<(), String> {
+pub fn check_jacobian(tape: &Function, x: &[f64], rel: f64) -> Result<(), String> {
     let (n, m) = (tape.n_inputs(), tape.n_outputs());
     let mut ws = TapeWorkspace::new(tape);
     let mut f = vec![0.0; m];

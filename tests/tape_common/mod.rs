@@ -4,7 +4,7 @@
 //! central finite differences).
 #![allow(dead_code)]
 
-use ocp::tape::{compile, Graph, JacobianStrategy, Op, Tape, TapeWorkspace};
+use ocp::tape::{compile, Function, Graph, JacobianStrategy, Op, TapeWorkspace};
 
 // ---------------------------------------------------------------------------------------
 // Goddard rocket, COPS version (Dolan, Moré & Munson, COPS 3.0, problem "rocket";
@@ -52,7 +52,7 @@ pub fn goddard_graph() -> (Graph, Vec<ocp::tape::NodeId>) {
     (g, vec![v, v_dot, m_dot])
 }
 
-pub fn goddard_tape() -> Tape {
+pub fn goddard_tape() -> Function {
     let (g, outs) = goddard_graph();
     compile(&g, &outs)
         .expect("outputs belong to the graph")
@@ -169,7 +169,7 @@ pub fn delta3_graph() -> (Graph, Vec<ocp::tape::NodeId>) {
     (g, outs)
 }
 
-pub fn delta3_tape() -> Tape {
+pub fn delta3_tape() -> Function {
     let (g, outs) = delta3_graph();
     compile(&g, &outs).expect("outputs belong to the graph")
 }
@@ -279,7 +279,7 @@ pub fn delta3_rhs_jacobian(x: &[f64; 10], f: &mut [f64; 7], jac: &mut [f64; 70])
 // Derivative checks.
 
 /// Evaluates all outputs at `x`.
-pub fn values(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64]) -> Vec<f64> {
+pub fn values(tape: &Function, ws: &mut TapeWorkspace, x: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; tape.n_outputs()];
     tape.eval(ws, x, &mut out).expect("evaluation succeeds");
     out
@@ -296,7 +296,7 @@ pub fn fd_step(xi: f64) -> f64 {
 }
 
 /// Central finite differences of the outputs: row-major n_outputs x n_inputs.
-pub fn fd_jacobian(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64]) -> Vec<f64> {
+pub fn fd_jacobian(tape: &Function, ws: &mut TapeWorkspace, x: &[f64]) -> Vec<f64> {
     let (n, m) = (tape.n_inputs(), tape.n_outputs());
     let mut jac = vec![0.0; m * n];
     for i in 0..n {
@@ -314,7 +314,7 @@ pub fn fd_jacobian(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64]) -> Vec<f64> {
 }
 
 /// The gradient of `w^T f` by reverse mode.
-pub fn gradient(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64], w: &[f64]) -> Vec<f64> {
+pub fn gradient(tape: &Function, ws: &mut TapeWorkspace, x: &[f64], w: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; tape.n_outputs()];
     let mut grad = vec![0.0; tape.n_inputs()];
     tape.reverse(ws, x, w, 1, &mut out, &mut grad)
@@ -324,7 +324,7 @@ pub fn gradient(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64], w: &[f64]) -> Ve
 
 /// Whether the tape is near a kink at `x` (a comparison, min, max or abs with arguments
 /// within `margin` of switching), where finite differences are meaningless.
-pub fn near_kink(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64], margin: f64) -> bool {
+pub fn near_kink(tape: &Function, ws: &mut TapeWorkspace, x: &[f64], margin: f64) -> bool {
     values(tape, ws, x);
     let slots = ws.slot_values();
     tape.instructions().iter().any(|instr| {
@@ -351,7 +351,7 @@ pub fn near_kink(tape: &Tape, ws: &mut TapeWorkspace, x: &[f64], margin: f64) ->
 /// forward-over-reverse is symmetric, matches finite differences of the reverse gradient,
 /// is zero outside its pattern, and Hessian–vector products match `H v`.
 /// Returns a description of the first disagreement.
-pub fn check_derivatives(tape: &Tape, x: &[f64], w: &[f64], fd_rel: f64) -> Result<(), String> {
+pub fn check_derivatives(tape: &Function, x: &[f64], w: &[f64], fd_rel: f64) -> Result<(), String> {
     let (n, m) = (tape.n_inputs(), tape.n_outputs());
     let mut ws = TapeWorkspace::new(tape);
     let mut out = vec![0.0; m];

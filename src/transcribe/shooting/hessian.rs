@@ -20,7 +20,7 @@ use super::{
 };
 use crate::integrate::{Method, SecondOrder, SensitivityMode, StepSequence};
 use crate::nlp::EvalError;
-use crate::tape::Tape;
+use crate::tape::Function;
 use crate::transcribe::plan::{Group, Plan};
 
 /// The buffers of one phase's group Hessians, sized for its largest group.
@@ -93,7 +93,7 @@ pub(super) struct MissionHessian {
 }
 
 impl MissionHessian {
-    pub(super) fn new(tape: &Tape) -> MissionHessian {
+    pub(super) fn new(tape: &Function) -> MissionHessian {
         let (mi, mo) = (tape.n_inputs(), tape.n_outputs());
         MissionHessian {
             weights: vec![0.0; mo],
