@@ -315,15 +315,22 @@ fn declared_sites() -> BTreeSet<String> {
         .collect()
 }
 
-/// Every `UnitSite::NAME` written in `src/check/`.
+/// Every `UnitSite::NAME` written in `src/check/` and its subfolders.
 fn sites_used_by_the_checker() -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/check");
-    for entry in std::fs::read_dir(dir).expect("src/check") {
-        let path = entry.expect("an entry").path();
-        if path.extension().is_none_or(|x| x != "rs") {
-            continue;
+    let mut dirs = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("src/check")];
+    let mut files = Vec::new();
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).expect("a folder of src/check") {
+            let path = entry.expect("an entry").path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|x| x == "rs") {
+                files.push(path);
+            }
         }
+    }
+    for path in files {
         let src = std::fs::read_to_string(&path).expect("a source file");
         for (i, _) in src.match_indices("UnitSite::") {
             let name: String = src[i + "UnitSite::".len()..]

@@ -15,6 +15,16 @@ struct RawTable {
     axis_spans: Vec<Span>,
 }
 
+/// A table's signature and options, checked.
+struct TableSpec {
+    /// Each axis's name and unit.
+    axes: Vec<(String, UnitOf)>,
+    /// The unit of the values.
+    result: UnitOf,
+    method: ir::Interpolation,
+    outside: ir::Outside,
+}
+
 impl Checker<'_> {
     /// Checks table `id` if not yet done; false if it failed.
     pub(crate) fn ensure_table(&mut self, id: ir::TableId) -> bool {
@@ -24,6 +34,36 @@ impl Checker<'_> {
         self.tables[id].done = true;
         let decl = self.tables[id].decl.clone();
         let origin = self.tables[id].origin.clone();
+        let (axes, result, units_ok) = self.table_units(&decl);
+        let (method, outside, options_ok) = self.table_options(&decl);
+        let shape_ok = self.table_shape(&decl, method);
+        let ok = units_ok & options_ok & shape_ok;
+        let raw = if ok {
+            self.table_data(&decl, &origin)
+        } else {
+            None
+        };
+        let Some(raw) = raw else {
+            self.tables[id].ok = false;
+            return false;
+        };
+        if !self.table_axes_valid(&decl, &raw, method) {
+            self.tables[id].ok = false;
+            return false;
+        }
+        let spec = TableSpec {
+            axes,
+            result,
+            method,
+            outside,
+        };
+        self.record_table(id, &decl, &raw, spec);
+        self.tables[id].ok = true;
+        true
+    }
+
+    /// The units of the axes and of the values (an unknown unit is reported: false).
+    fn table_units(&mut self, decl: &ast::TableDecl) -> (Vec<(String, UnitOf)>, UnitOf, bool) {
         let mut ok = true;
         let mut axes = Vec::new();
         for a in &decl.axes {
@@ -41,6 +81,13 @@ impl Checker<'_> {
                     dim: Dim::NONE,
                 }
             });
+        (axes, result, ok)
+    }
+
+    /// The interpolation method and the rule outside the table (an unknown option is
+    /// reported: false).
+    fn table_options(&mut self, decl: &ast::TableDecl) -> (ir::Interpolation, ir::Outside, bool) {
+        let mut ok = true;
         let mut method = ir::Interpolation::Linear;
         let mut outside = ir::Outside::Clamp;
         for opt in &decl.options {
@@ -61,6 +108,12 @@ impl Checker<'_> {
                 }
             }
         }
+        (method, outside, ok)
+    }
+
+    /// One or two axes, and `spline` on one only (reported: false).
+    fn table_shape(&mut self, decl: &ast::TableDecl, method: ir::Interpolation) -> bool {
+        let mut ok = true;
         if decl.axes.is_empty() || decl.axes.len() > 2 {
             let span = decl.name.span;
             self.report(
@@ -88,16 +141,17 @@ impl Checker<'_> {
                 ok = false;
             }
         }
-        let raw = if ok {
-            self.table_data(&decl, &origin)
-        } else {
-            None
-        };
-        let Some(raw) = raw else {
-            self.tables[id].ok = false;
-            return false;
-        };
-        // Validate: strictly increasing, finite axes.
+        ok
+    }
+
+    /// Whether every axis increases strictly and has enough points (each problem reported).
+    fn table_axes_valid(
+        &mut self,
+        decl: &ast::TableDecl,
+        raw: &RawTable,
+        method: ir::Interpolation,
+    ) -> bool {
+        let mut ok = true;
         for (k, axis) in raw.axes.iter().enumerate() {
             if let Some(bad) = axis
                 .windows(2)
@@ -142,10 +196,23 @@ impl Checker<'_> {
                 ok = false;
             }
         }
-        if !ok {
-            self.tables[id].ok = false;
-            return false;
-        }
+        ok
+    }
+
+    /// The checked table in SI into `program.tables[id]`, and its plain numbers.
+    fn record_table(
+        &mut self,
+        id: ir::TableId,
+        decl: &ast::TableDecl,
+        raw: &RawTable,
+        spec: TableSpec,
+    ) {
+        let TableSpec {
+            axes,
+            result,
+            method,
+            outside,
+        } = spec;
         // Table numbers are plain numbers in the signature's units: recorded once per axis
         // and once for the values (the first number of each), not number by number.
         let mut noted = |site, first: Option<&f64>, u: &UnitOf| {
@@ -182,8 +249,6 @@ impl Checker<'_> {
             outside,
             span: decl.name.span,
         };
-        self.tables[id].ok = true;
-        true
     }
 
     fn table_data(&mut self, decl: &ast::TableDecl, origin: &Origin) -> Option<RawTable> {
