@@ -14,7 +14,7 @@ use crate::diag::Diagnostic;
 use crate::ir::{eval_const, EvalEnv, Expr};
 use crate::lower;
 use crate::nlp::NominalSource;
-use crate::tape::Tape;
+use crate::tape::Function;
 use crate::transcribe::controls::{ControlGrid, Piece};
 use crate::transcribe::layout::{Localiser, Nominal, RowKind, Rows, VarMeaning, Variables};
 use crate::transcribe::phase_rhs::ControlLaw;
@@ -56,7 +56,7 @@ struct NodeProgress {
     n_q_max: usize,
 }
 
-fn tape_uses_input(tape: &Tape, input: usize) -> bool {
+fn tape_uses_input(tape: &Function, input: usize) -> bool {
     let pattern = tape.jacobian_pattern();
     (0..pattern.n_rows).any(|r| pattern.contains(r, input))
 }

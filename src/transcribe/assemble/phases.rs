@@ -13,7 +13,7 @@ use crate::diag::Diagnostic;
 use crate::ir::{self, eval_const, EvalEnv, Expr, ExprKind, PhaseId, Program};
 use crate::lower::{self, MissionInput, MissionTape};
 use crate::nlp::RowLabel;
-use crate::tape::Tape;
+use crate::tape::Function;
 use crate::transcribe::controls::{ControlGrid, Kind};
 use crate::transcribe::layout::{Nominal, VarMeaning, Variables};
 use crate::transcribe::plan::PhasePlan;
@@ -308,7 +308,7 @@ impl Assembler<'_> {
 
     /// The guessed control laws of phase `pid` (a default value for a control without one)
     /// and which controls have a law.
-    fn guess_tape(&self, pid: PhaseId) -> Result<(Tape, Vec<bool>), Diagnostic> {
+    fn guess_tape(&self, pid: PhaseId) -> Result<(Function, Vec<bool>), Diagnostic> {
         let program = self.program;
         let phase = &program.phases[pid];
         let model = &program.models[phase.model];

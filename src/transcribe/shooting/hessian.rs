@@ -21,7 +21,7 @@ use super::{
 };
 use crate::integrate::{Method, SecondOrder, SensitivityMode, StepSequence};
 use crate::nlp::EvalError;
-use crate::tape::{Tape, TapeWorkspace};
+use crate::tape::{Function, TapeWorkspace};
 use crate::transcribe::phase_rhs::PhaseRhs;
 use crate::transcribe::plan::{Group, Plan, PointEval};
 
@@ -95,7 +95,7 @@ pub(super) struct MissionHessian {
 }
 
 impl MissionHessian {
-    pub(super) fn new(tape: &Tape) -> MissionHessian {
+    pub(super) fn new(tape: &Function) -> MissionHessian {
         let (mi, mo) = (tape.n_inputs(), tape.n_outputs());
         MissionHessian {
             weights: vec![0.0; mo],
@@ -282,7 +282,7 @@ impl HessianWork {
 
 /// The point tape and its buffers: workspace, inputs, values.
 type TapeWork<'a> = (
-    &'a Tape,
+    &'a Function,
     &'a mut TapeWorkspace,
     &'a mut Vec<f64>,
     &'a mut Vec<f64>,
