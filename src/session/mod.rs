@@ -31,7 +31,7 @@ use crate::diag::{self, Diagnostic, Diagnostics, SourceMap};
 use crate::ir::Program;
 use crate::report::{CoastLines, PhaseSolution, Solution};
 use crate::solve::{self, MissionOutcome, SimulateError, SolveConfig, WarmValues};
-use crate::transcribe::{self, Shooting, TranscribeOptions};
+use crate::transcribe::{self, Shooting};
 use crate::world::{FsWorld, World};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -121,11 +121,7 @@ impl Session {
         mission: &Mission,
         config: &SolveConfig,
     ) -> Result<Shooting, Diagnostic> {
-        let options = TranscribeOptions {
-            separable: config.separable,
-            without: Vec::new(),
-            fixed_params: config.fixed_params.clone(),
-        };
+        let options = config.transcribe_options(&[]);
         transcribe::transcribe(
             &mission.program,
             &self.library,

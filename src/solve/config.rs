@@ -8,7 +8,7 @@
 use crate::ir::{self, Program};
 use crate::settings::IntegratorMethod;
 use crate::sqp::{SettingValue, SqpSettings};
-use crate::transcribe::IntegratorChoice;
+use crate::transcribe::{IntegratorChoice, TranscribeOptions};
 
 #[derive(Clone, Debug)]
 pub struct SolveConfig {
@@ -150,6 +150,16 @@ impl SolveConfig {
         self.set(key, &parsed)
     }
 
+    /// The transcription's options for a step that leaves out the constraints `without`.
+    pub fn transcribe_options(&self, without: &[String]) -> TranscribeOptions {
+        TranscribeOptions {
+            separable: self.separable,
+            without: without.to_vec(),
+            fixed_params: self.fixed_params.clone(),
+        }
+    }
+
+    /// The integrator of the shooting intervals, from the settings.
     pub fn integrator(&self) -> IntegratorChoice {
         if self.method == IntegratorMethod::Rk4 {
             return IntegratorChoice::Rk4 {

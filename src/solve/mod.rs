@@ -83,11 +83,7 @@ fn build(
     without: &[String],
     integrator: &IntegratorChoice,
 ) -> Result<Shooting, Diagnostic> {
-    let options = TranscribeOptions {
-        separable: config.separable,
-        without: without.to_vec(),
-        fixed_params: config.fixed_params.clone(),
-    };
+    let options = config.transcribe_options(without);
     transcribe::transcribe(program, library, &options, integrator).map(|(s, _)| s)
 }
 

@@ -11,7 +11,7 @@ use crate::builtins::BuiltinLibrary;
 use crate::ir::Program;
 use crate::nlp::RowLabel;
 use crate::report::{self, Solution};
-use crate::transcribe::{self, controls::Kind, layout::VarMeaning, Plan, TranscribeOptions};
+use crate::transcribe::{self, controls::Kind, layout::VarMeaning, Plan};
 use std::collections::HashMap;
 
 fn key(label: &RowLabel) -> (String, Option<usize>, String) {
@@ -79,11 +79,7 @@ pub fn from_solution(
     library: &BuiltinLibrary,
     config: &SolveConfig,
 ) -> Result<WarmValues, String> {
-    let options = TranscribeOptions {
-        separable: config.separable,
-        without: Vec::new(),
-        fixed_params: config.fixed_params.clone(),
-    };
+    let options = config.transcribe_options(&[]);
     let plan = transcribe::assemble(program, library, &options).map_err(|d| d.message)?;
     let mut values = WarmValues::new();
     let mut put = |plan: &Plan, var: usize, value: f64| {
