@@ -115,17 +115,7 @@ impl Tape {
 
     /// The name an op has in printouts and errors (tables and builtins by their own names).
     pub fn op_name(&self, op: Op) -> String {
-        match op {
-            Op::Table(k) => self
-                .tables
-                .get(k as usize)
-                .map_or(op.name(), |t| t.name().to_string()),
-            Op::Builtin(k) => self
-                .builtins
-                .get(k as usize)
-                .map_or(op.name(), |b| b.name().to_string()),
-            _ => op.name(),
-        }
+        op.name_in(&self.tables, &self.builtins)
     }
 
     /// Whether the partial of `instr` with respect to its argument `arg` can be nonzero.

@@ -223,17 +223,7 @@ impl Graph {
     }
 
     pub(crate) fn op_name(&self, op: Op) -> String {
-        match op {
-            Op::Table(k) => self
-                .tables
-                .get(k as usize)
-                .map_or(op.name(), |t| t.name().to_string()),
-            Op::Builtin(k) => self
-                .builtins
-                .get(k as usize)
-                .map_or(op.name(), |b| b.name().to_string()),
-            _ => op.name(),
-        }
+        op.name_in(&self.tables, &self.builtins)
     }
 
     fn intern(&mut self, key: Key, kind: NodeKind, args: Vec<NodeId>) -> NodeId {

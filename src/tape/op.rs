@@ -12,7 +12,10 @@
 
 mod local;
 
+use super::builtin::Builtin;
+use super::table::Table;
 use std::fmt;
+use std::sync::Arc;
 
 /// An elementary operation. Conditions (comparisons, `and`, `or`, `not`) have the values 1.0
 /// (true) and 0.0 (false) and zero derivatives; `select(c, a, b)` is `a` when `c != 0`.
@@ -93,6 +96,20 @@ pub const fn tri_index(i: usize, j: usize) -> usize {
 }
 
 impl Op {
+    /// The name in printouts and errors: a table or builtin by its own name (from the
+    /// tape's or graph's lists), any other op by `name`.
+    pub(crate) fn name_in(&self, tables: &[Arc<Table>], builtins: &[Arc<dyn Builtin>]) -> String {
+        match *self {
+            Op::Table(k) => tables
+                .get(k as usize)
+                .map_or(self.name(), |t| t.name().to_string()),
+            Op::Builtin(k) => builtins
+                .get(k as usize)
+                .map_or(self.name(), |b| b.name().to_string()),
+            _ => self.name(),
+        }
+    }
+
     /// The number of arguments; `None` for tables and builtins (their data decides).
     pub fn fixed_arity(&self) -> Option<usize> {
         use Op::*;

@@ -7,7 +7,7 @@
 use super::qps::{usable, QpHessian, Qps};
 use super::state::{LastIteration, State};
 use super::Solver;
-use crate::sqp::qp::{QpBounds, QpData};
+use crate::sqp::qp::QpBounds;
 use crate::sqp::result::SqpResult;
 use crate::sqp::scaling::ScaledNlp;
 use crate::sqp::status::SqpStatus;
@@ -160,15 +160,7 @@ fn correction_step(
     if hessian.normal.len() != qps.normal.p_nnz() {
         return None;
     }
-    let data = QpData {
-        x: &state.x,
-        constraint_constant: &state.g,
-        jac_values: &state.jac,
-        gradient: &state.grad,
-        hessian_upper: hessian.normal,
-        slack_weight: 0.0,
-        augmentation: hessian.rho,
-    };
+    let data = hessian.normal_data(state);
     let sol = qps.solve(false, &data, bounds, time_left);
     if !usable(sol.status) {
         return None;

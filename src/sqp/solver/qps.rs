@@ -192,6 +192,23 @@ impl<'a> QpHessian<'a> {
             rho,
         }
     }
+
+    /// The normal QP's data at `state`: the step from its point, with its constraints,
+    /// Jacobian and gradient.
+    pub fn normal_data<'s>(&self, state: &'s State) -> QpData<'s>
+    where
+        'a: 's,
+    {
+        QpData {
+            x: &state.x,
+            constraint_constant: &state.g,
+            jac_values: &state.jac,
+            gradient: &state.grad,
+            hessian_upper: self.normal,
+            slack_weight: 0.0,
+            augmentation: self.rho,
+        }
+    }
 }
 
 /// Upper-triangle values of the identity in the layout's P order (the diagonal is the

@@ -53,15 +53,7 @@ pub(super) fn compute_step(
     time_left: f64,
     log: &mut IterationLog<'_>,
 ) -> StepOutcome {
-    let data = QpData {
-        x: &state.x,
-        constraint_constant: &state.g,
-        jac_values: &state.jac,
-        gradient: &state.grad,
-        hessian_upper: hessian.normal,
-        slack_weight: 0.0,
-        augmentation: hessian.rho,
-    };
+    let data = hessian.normal_data(state);
     let sol = qps.solve(false, &data, bounds, time_left);
     let normal_status = sol.status;
     if usable(sol.status) || (!infeasible(sol.status) && usable_inexact(&sol)) {

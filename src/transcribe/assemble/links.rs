@@ -70,12 +70,7 @@ impl Assembler<'_> {
         let pred = &self.phases[self.plan_of_phase[link.predecessor]];
         let pred_model = &program.models[program.phases[link.predecessor].model];
         let s_n = pred.node_var[pred.node_var.len() - 1];
-        // The checker lists every state of the same name; a jumped one follows its jump.
-        for &(si, pi) in link
-            .continuous
-            .iter()
-            .filter(|(si, _)| !link.jumps.iter().any(|j| j.state == *si))
-        {
+        for (si, pi) in continuous_states(link) {
             let row = self.rows.add(
                 RowKind::Link,
                 (0.0, 0.0),
@@ -155,12 +150,7 @@ impl Assembler<'_> {
             let pred = &self.phases[self.plan_of_phase[link.predecessor]];
             let pred_model = &program.models[program.phases[link.predecessor].model];
             let s_n = pred.node_var[pred.node_var.len() - 1];
-            // The checker lists every state of the same name; a jumped one follows its jump.
-            for &(si, pi) in link
-                .continuous
-                .iter()
-                .filter(|(si, _)| !link.jumps.iter().any(|j| j.state == *si))
-            {
+            for (si, pi) in continuous_states(link) {
                 continuous.push((si, s_n + pi));
             }
             for jump in &link.jumps {
@@ -231,4 +221,13 @@ impl Assembler<'_> {
             }
         }
     }
+}
+
+/// The (state, predecessor state) pairs that carry over a link unchanged. The checker lists
+/// every state of the same name; a jumped one follows its jump instead.
+fn continuous_states(link: &Link) -> impl Iterator<Item = (usize, usize)> + '_ {
+    link.continuous
+        .iter()
+        .copied()
+        .filter(|(si, _)| !link.jumps.iter().any(|j| j.state == *si))
 }
