@@ -134,6 +134,17 @@ pub trait Nlp {
     /// The fixed CSC pattern of the constraint Jacobian (`n_cons x n_vars`).
     fn jacobian_pattern(&self) -> &CscPattern;
 
+    /// Called by the solver at its starting point and at every point it moves to, before it
+    /// evaluates the derivatives there. An NLP whose functions rest on a discretisation it
+    /// chooses itself (the shooting NLP's adaptive step sequences) keeps that discretisation
+    /// fixed between calls, so that the functions are smooth and their derivatives exact along
+    /// the solver's line search, and may re-choose it here: `Ok(true)` says it did, and the
+    /// functions at `x` have changed (the solver evaluates them again). The default keeps
+    /// nothing and returns `Ok(false)`.
+    fn refresh(&mut self, _x: &[f64]) -> Result<bool, EvalError> {
+        Ok(false)
+    }
+
     /// Partition of `0..n_vars` into Hessian blocks, as contiguous ranges in increasing order.
     /// The default is one dense block (an unstructured NLP).
     // A one-element vector holding one range is meant here, not a vector of indices.

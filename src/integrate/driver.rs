@@ -73,6 +73,8 @@ struct Walk<'a> {
     with_sens: bool,
     output_cursor: usize,
     boundary_cursor: usize,
+    /// The largest scaled error estimate of the accepted steps so far.
+    max_error: f64,
 }
 
 /// The end of the step being attempted.
@@ -126,6 +128,7 @@ impl<'a> Walk<'a> {
             with_sens,
             output_cursor: 0,
             boundary_cursor: 0,
+            max_error: 0.0,
         }
     }
 
@@ -344,6 +347,7 @@ impl Integrator {
                 });
             }
         }
+        out.max_step_error = walk.max_error;
         out.next_step_proposal = match walk.plan {
             Plan::Adaptive(_, adaptive) => Some(adaptive.h_proposal),
             Plan::Fixed(..) | Plan::Frozen(..) => None,
@@ -400,7 +404,14 @@ impl Integrator {
                 .attempt_step(rhs, walk.tableau, (t, t_next), request.params, jacobians);
         let tableau = walk.tableau;
         if let Plan::Adaptive(settings, adaptive) = &mut walk.plan {
-            return self.judge(attempt, tableau, settings, adaptive, step);
+            return self.judge(
+                attempt,
+                tableau,
+                settings,
+                adaptive,
+                step,
+                &mut walk.max_error,
+            );
         }
         attempt?;
         if let Some(state_index) = self.work.non_finite_new_state() {
@@ -408,6 +419,21 @@ impl Integrator {
                 t: t_next,
                 state_index,
             });
+        }
+        // A replayed DOPRI5 step still has its embedded estimate: how far the recorded step
+        // is from what the step control would accept at these inputs.
+        if let (Plan::Frozen(..), Method::Dopri5(settings), Some(weights)) =
+            (&walk.plan, &self.method, tableau.error_weights.as_ref())
+        {
+            let (err, _) = self
+                .work
+                .error_norm(weights, tableau.n_stages, step.h, settings.rtol);
+            // A NaN estimate (a non-finite stage the state did not show) counts as stale.
+            walk.max_error = if err.is_nan() {
+                f64::INFINITY
+            } else {
+                walk.max_error.max(err)
+            };
         }
         Ok(true)
     }
@@ -422,6 +448,7 @@ impl Integrator {
         settings: &Dopri5Settings,
         adaptive: &mut Adaptive,
         step: StepEnd,
+        max_error: &mut f64,
     ) -> Result<bool, IntegrateError> {
         let (h, t_next) = (step.h, step.t_next);
         let verdict = attempt.and_then(|()| {
@@ -458,6 +485,7 @@ impl Integrator {
                 Ok(false)
             }
             Ok(err) => {
+                *max_error = max_error.max(err);
                 let h_new = controller.accepted(h, err);
                 // A step shortened to reach a boundary says little about the natural
                 // step size: keep the earlier proposal if it was larger.
@@ -634,6 +662,7 @@ fn prepare_output(
     out.steps.times.clear();
     out.steps.times.push(request.t_start);
     out.next_step_proposal = None;
+    out.max_step_error = 0.0;
 }
 
 #[cfg(test)]

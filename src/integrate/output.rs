@@ -89,6 +89,11 @@ pub struct IntervalOutput {
     /// The step size the controller proposes after the last accepted step (DOPRI5), a good
     /// `initial_step` for the following interval.
     pub next_step_proposal: Option<f64>,
+    /// The largest scaled local error estimate of the steps (DOPRI5's embedded estimate in the
+    /// norm of its step control, where 1 is the tolerance): at most 1 when the steps were
+    /// chosen, and on a frozen replay how well the recorded steps still fit the trajectory
+    /// (0 for RK4, which has no estimate).
+    pub max_step_error: f64,
 }
 
 impl IntervalOutput {

@@ -159,6 +159,11 @@ impl SolveConfig {
         }
     }
 
+    /// The adaptive integrator's relative tolerance: the setting, or its default.
+    pub fn integrator_rtol(&self) -> f64 {
+        self.rtol.unwrap_or((1e-2 * self.sqp.tolerance).min(1e-8))
+    }
+
     /// The integrator of the shooting intervals, from the settings.
     pub fn integrator(&self) -> IntegratorChoice {
         if self.method == IntegratorMethod::Rk4 {
@@ -166,7 +171,7 @@ impl SolveConfig {
                 steps_per_interval: self.rk4_steps.max(1),
             };
         }
-        let rtol = self.rtol.unwrap_or((1e-2 * self.sqp.tolerance).min(1e-8));
+        let rtol = self.integrator_rtol();
         IntegratorChoice::Dopri5 {
             rtol,
             atol: self.atol.unwrap_or(rtol),

@@ -21,7 +21,7 @@ use crate::diag::Diagnostic;
 use crate::ir::{Program, Sense};
 use crate::lower::{self, MissionItem};
 use crate::nlp::{EvalError, Nlp};
-use crate::sqp::{self, SqpResult, SqpStatus, StartPoint};
+use crate::sqp::{self, SqpResult, SqpStatus};
 use crate::transcribe::{
     self, assemble::mission_input_affine, IntegratorChoice, Shooting, TranscribeOptions,
 };
@@ -35,6 +35,17 @@ pub struct StepReport {
     pub iterations: usize,
     /// The cost expression's value as written.
     pub objective: f64,
+}
+
+impl StepReport {
+    fn of(name: &str, result: &SqpResult, sign: f64) -> StepReport {
+        StepReport {
+            name: name.to_string(),
+            status: result.status.clone(),
+            iterations: result.iterations,
+            objective: sign * result.objective,
+        }
+    }
 }
 
 pub struct MissionOutcome {
@@ -87,7 +98,56 @@ fn build(
     transcribe::transcribe(program, library, &options, integrator).map(|(s, _)| s)
 }
 
-/// Runs the whole solve sequence of `program`.
+/// A verification that fails at the default integrator tolerance re-solves the last step this
+/// many times, each with a 100x tighter `integrator.rtol` (docs/integrators.md, "When the
+/// verification fails"): 1e-8 -> 1e-10 -> 1e-12.
+const MAX_TIGHTENINGS: usize = 2;
+
+/// The steps of `program`'s solve sequence (one `solve` step when it names none).
+fn solve_steps(program: &Program) -> Vec<crate::ir::SolveStep> {
+    if !program.solve_steps.is_empty() {
+        return program.solve_steps.clone();
+    }
+    vec![crate::ir::SolveStep {
+        name: "solve".into(),
+        without: Vec::new(),
+        settings: Vec::new(),
+        span: program
+            .objective
+            .as_ref()
+            .map_or(crate::diag::Span::default(), |o| o.span),
+    }]
+}
+
+/// One step's settings: the base configuration with the step's own settings applied.
+fn step_config(base: &SolveConfig, step: &crate::ir::SolveStep) -> Result<SolveConfig, Diagnostic> {
+    let mut config = base.clone();
+    for s in &step.settings {
+        config
+            .set(&s.key, &s.value)
+            .map_err(|m| Diagnostic::error("E1120", m).with_primary(s.span, "this setting"))?;
+    }
+    Ok(config)
+}
+
+/// Transcribes and solves one step, started from what `carry` holds, which then holds this
+/// step's solution.
+fn run_step(
+    (program, library): (&Program, &BuiltinLibrary),
+    config: &SolveConfig,
+    without: &[String],
+    carry: &mut warm::Carry,
+    log: &mut dyn Write,
+) -> Result<(Shooting, SqpResult), Diagnostic> {
+    let mut shooting = build(program, library, config, without, &config.integrator())?;
+    let start = carry.start(&mut shooting);
+    let result = sqp::solve_from(&mut shooting, &config.sqp, Some(&start), log);
+    carry.keep(&shooting, &result);
+    Ok((shooting, result))
+}
+
+/// Runs the whole solve sequence of `program`, verifies the result and, when the verification
+/// fails at the default integrator tolerance, re-solves the last step tighter.
 pub fn solve_mission(
     program: &Program,
     library: &BuiltinLibrary,
@@ -96,66 +156,24 @@ pub fn solve_mission(
     log: &mut dyn Write,
 ) -> Result<MissionOutcome, Diagnostic> {
     let sign = sign_of(program);
-    let default_step = [crate::ir::SolveStep {
-        name: "solve".into(),
-        without: Vec::new(),
-        settings: Vec::new(),
-        span: program
-            .objective
-            .as_ref()
-            .map_or(crate::diag::Span::default(), |o| o.span),
-    }];
-    let steps: &[crate::ir::SolveStep] = if program.solve_steps.is_empty() {
-        &default_step
-    } else {
-        &program.solve_steps
-    };
+    let steps = solve_steps(program);
     let mut reports = Vec::new();
-    let mut previous: Option<WarmValues> = warm.cloned();
+    let mut carry = warm::Carry::from_values(warm.cloned());
     let mut last: Option<(Shooting, SqpResult, SolveConfig)> = None;
     let mut iterations = 0;
-    for step in steps {
-        let mut config = base.clone();
-        for s in &step.settings {
-            config
-                .set(&s.key, &s.value)
-                .map_err(|m| Diagnostic::error("E1120", m).with_primary(s.span, "this setting"))?;
-        }
-        let integrator = config.integrator();
-        let mut shooting = build(program, library, &config, &step.without, &integrator)?;
-        let mut x0 = shooting.initial_point();
-        if let Some(values) = &previous {
-            warm::apply(shooting.plan(), values, &mut x0);
-            shooting.set_initial_point(x0.clone());
-        }
+    for step in &steps {
+        let config = step_config(base, step)?;
         if steps.len() > 1 {
-            let _ = writeln!(
-                log,
-                "\nstep `{}`{}",
-                step.name,
-                if step.without.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (without {})", step.without.join(", "))
-                }
-            );
+            let without = match step.without.is_empty() {
+                true => String::new(),
+                false => format!(" (without {})", step.without.join(", ")),
+            };
+            let _ = writeln!(log, "\nstep `{}`{without}", step.name);
         }
-        let start = StartPoint {
-            x: x0,
-            constraint_multipliers: None,
-            bound_multipliers: None,
-        };
-        let result = sqp::solve_from(&mut shooting, &config.sqp, Some(&start), log);
+        let (shooting, result) =
+            run_step((program, library), &config, &step.without, &mut carry, log)?;
         iterations += result.iterations;
-        reports.push(StepReport {
-            name: step.name.clone(),
-            status: result.status.clone(),
-            iterations: result.iterations,
-            objective: sign * result.objective,
-        });
-        if result.x.iter().all(|v| v.is_finite()) {
-            previous = Some(warm::by_label(shooting.plan(), &result.x));
-        }
+        reports.push(StepReport::of(&step.name, &result, sign));
         let interrupted = result.status == SqpStatus::Interrupted;
         last = Some((shooting, result, config));
         if interrupted {
@@ -163,43 +181,51 @@ pub fn solve_mission(
             break;
         }
     }
-    let Some((mut shooting, result, config)) = last else {
+    let Some((mut shooting, mut result, mut config)) = last else {
         return Err(Diagnostic::error(
             "E1121",
             "the mission has no solve step".to_string(),
         ));
     };
+    let last_step = steps.last().map(|s| s.without.clone()).unwrap_or_default();
+    let mut verification = verify_result(program, library, &config, &last_step, &result);
+    let user_rtol = config.rtol.is_some();
+    for _ in 0..MAX_TIGHTENINGS {
+        let Some(rtol) = tighter_rtol(&config, user_rtol, &result, &verification) else {
+            break;
+        };
+        let _ = writeln!(
+            log,
+            "\nverification failed at integrator.rtol {:.0e} ({}): the last step again at \
+             integrator.rtol {rtol:.0e}",
+            config.integrator_rtol(),
+            verification.message
+        );
+        config.rtol = Some(rtol);
+        carry.forget_steps();
+        let before = verification.max_violation;
+        let (s, r) = run_step((program, library), &config, &last_step, &mut carry, log)?;
+        iterations += r.iterations;
+        let name = steps.last().map_or("solve", |s| s.name.as_str());
+        reports.push(StepReport::of(
+            &format!("{name} (integrator.rtol {rtol:.0e})"),
+            &r,
+            sign,
+        ));
+        (shooting, result) = (s, r);
+        verification = verify_result(program, library, &config, &last_step, &result);
+        if verification.max_violation > 0.1 * before {
+            // Not the integration's error (the node gaps the solve left, amplified along an
+            // unstable trajectory): a tighter tolerance again would not help either.
+            break;
+        }
+    }
     let x = if result.x.iter().all(|v| v.is_finite()) {
         result.x.clone()
     } else {
         shooting.initial_point()
     };
     let outputs = evaluate_outputs(program, library, &shooting, &x)?;
-    // Verification on the same layout with tight tolerances.
-    let last_step = steps.last().map(|s| s.without.clone()).unwrap_or_default();
-    let tight = IntegratorChoice::Dopri5 {
-        rtol: 1e-12,
-        atol: 1e-12,
-        max_steps: 1_000_000,
-    };
-    let verification = match build(program, library, &config, &last_step, &tight) {
-        // An interrupted solve ends now: re-integration at tight tolerances can take long.
-        Ok(_) if result.status == SqpStatus::Interrupted => VerifyReport {
-            passed: false,
-            max_violation: f64::INFINITY,
-            tolerance: config.verify_tolerance,
-            worst: Vec::new(),
-            message: "not verified: the solve was interrupted".into(),
-        },
-        Ok(mut t) => verify::verify(&mut t, &x, config.verify_tolerance),
-        Err(d) => VerifyReport {
-            passed: false,
-            max_violation: f64::INFINITY,
-            tolerance: config.verify_tolerance,
-            worst: Vec::new(),
-            message: format!("verification could not be set up: {}", d.message),
-        },
-    };
     let _ = &mut shooting;
     Ok(MissionOutcome {
         objective: sign * result.objective,
@@ -211,6 +237,63 @@ pub fn solve_mission(
         verification,
         iterations,
     })
+}
+
+/// The tighter `integrator.rtol` to re-solve with after a failed verification: only for the
+/// adaptive integrator at its default tolerance (a tolerance the file or `--set` chose is the
+/// user's), after a solve that ended at a KKT point, and not beyond the verification's own.
+fn tighter_rtol(
+    config: &SolveConfig,
+    user_rtol: bool,
+    result: &SqpResult,
+    verification: &VerifyReport,
+) -> Option<f64> {
+    let solved = result.status.is_success();
+    let default_tolerance = !user_rtol;
+    let adaptive = config.method == crate::settings::IntegratorMethod::Dopri5;
+    let rtol = 1e-2 * config.integrator_rtol();
+    (!verification.passed && solved && default_tolerance && adaptive && rtol >= VERIFY_RTOL)
+        .then_some(rtol)
+}
+
+/// The verification's integrator tolerance (relative and absolute).
+const VERIFY_RTOL: f64 = 1e-12;
+
+/// Verifies `result` on the layout of the step that leaves out `without`, re-integrated at
+/// tight tolerances (verify.rs).
+fn verify_result(
+    program: &Program,
+    library: &BuiltinLibrary,
+    config: &SolveConfig,
+    without: &[String],
+    result: &SqpResult,
+) -> VerifyReport {
+    let tight = IntegratorChoice::Dopri5 {
+        rtol: VERIFY_RTOL,
+        atol: VERIFY_RTOL,
+        max_steps: 1_000_000,
+    };
+    let not_verified = |message: String| VerifyReport {
+        passed: false,
+        max_violation: f64::INFINITY,
+        tolerance: config.verify_tolerance,
+        worst: Vec::new(),
+        message,
+    };
+    match build(program, library, config, without, &tight) {
+        // An interrupted solve ends now: re-integration at tight tolerances can take long.
+        Ok(_) if result.status == SqpStatus::Interrupted => {
+            not_verified("not verified: the solve was interrupted".into())
+        }
+        Ok(mut t) => {
+            let x = match result.x.iter().all(|v| v.is_finite()) {
+                true => result.x.clone(),
+                false => t.initial_point(),
+            };
+            verify::verify(&mut t, &x, config.verify_tolerance)
+        }
+        Err(d) => not_verified(format!("verification could not be set up: {}", d.message)),
+    }
 }
 
 /// The mission's `output` values at `x`, in their declared units. An output that cannot be

@@ -9,9 +9,10 @@
 use super::{SolveConfig, WarmValues};
 use crate::builtins::BuiltinLibrary;
 use crate::ir::Program;
-use crate::nlp::RowLabel;
+use crate::nlp::{Nlp, RowLabel};
 use crate::report::{self, Solution};
-use crate::transcribe::{self, controls::Kind, layout::VarMeaning, Plan};
+use crate::sqp::{SqpResult, StartPoint};
+use crate::transcribe::{self, controls::Kind, layout::VarMeaning, FrozenSteps, Plan, Shooting};
 use std::collections::HashMap;
 
 fn key(label: &RowLabel) -> (String, Option<usize>, String) {
@@ -24,6 +25,132 @@ pub fn by_label(plan: &Plan, x: &[f64]) -> HashMap<(String, Option<usize>, Strin
         .filter(|&v| plan.vars.copy_of[v].is_none())
         .map(|v| (key(&plan.vars.labels[v]), x[v]))
         .collect()
+}
+
+/// The multipliers of a solved step by the meaning of their rows and variables, for the next
+/// step of the solve sequence: a row or bound that both steps have starts at its multiplier,
+/// so the next step does not begin with the stationarity error of zero multipliers. Rows that
+/// share a label (a local copy's row in every node block, `copy of duration`) are told apart by
+/// their order among those rows.
+#[derive(Clone, Debug, Default)]
+pub struct WarmMultipliers {
+    rows: HashMap<Occurrence, f64>,
+    bounds: HashMap<Occurrence, f64>,
+}
+
+/// A label and how many rows (or variables) before it carry the same label.
+type Occurrence = ((String, Option<usize>, String), usize);
+
+/// Each label's occurrence key, in order.
+fn occurrences<'a>(labels: impl Iterator<Item = &'a RowLabel>) -> Vec<Occurrence> {
+    let mut seen: HashMap<(String, Option<usize>, String), usize> = HashMap::new();
+    labels
+        .map(|label| {
+            let k = key(label);
+            let count = seen.entry(k.clone()).or_insert(0);
+            *count += 1;
+            (k, *count - 1)
+        })
+        .collect()
+}
+
+impl WarmMultipliers {
+    /// The multipliers `lambda` (rows) and `nu` (variable bounds) of a point of `plan`,
+    /// unscaled as the SQP's result gives them.
+    pub fn of(plan: &Plan, lambda: &[f64], nu: &[f64]) -> Option<WarmMultipliers> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if lambda.len() != plan.rows.labels.len()
+            || nu.len() != plan.vars.labels.len()
+            || !finite(lambda)
+            || !finite(nu)
+        {
+            return None;
+        }
+        let rows = occurrences(plan.rows.labels.iter());
+        let bounds = occurrences(plan.vars.labels.iter());
+        Some(WarmMultipliers {
+            rows: rows.into_iter().zip(lambda.iter().copied()).collect(),
+            bounds: bounds.into_iter().zip(nu.iter().copied()).collect(),
+        })
+    }
+
+    /// Start multipliers for `plan` (rows, bounds): the carried value where the label is in
+    /// both steps, zero elsewhere.
+    pub fn apply(&self, plan: &Plan) -> (Vec<f64>, Vec<f64>) {
+        let lookup =
+            |map: &HashMap<Occurrence, f64>, at: Occurrence| map.get(&at).copied().unwrap_or(0.0);
+        let rows = occurrences(plan.rows.labels.iter())
+            .into_iter()
+            .map(|at| lookup(&self.rows, at))
+            .collect();
+        let bounds = occurrences(plan.vars.labels.iter())
+            .into_iter()
+            .map(|at| lookup(&self.bounds, at))
+            .collect();
+        (rows, bounds)
+    }
+}
+
+/// What one solve step hands the next: the point by variable meaning, the multipliers by row
+/// and variable meaning, and the frozen integrator steps (taken when the grid is the same, so
+/// that the next step starts on the same functions).
+#[derive(Default)]
+pub struct Carry {
+    values: Option<super::WarmValues>,
+    multipliers: Option<WarmMultipliers>,
+    steps: Option<FrozenSteps>,
+}
+
+impl Carry {
+    /// A first step's start: the values of a warm-start file, if any.
+    pub fn from_values(values: Option<super::WarmValues>) -> Carry {
+        Carry {
+            values,
+            ..Carry::default()
+        }
+    }
+
+    /// The start of the next step's NLP `shooting` (whose initial point it also sets).
+    pub fn start(&self, shooting: &mut Shooting) -> StartPoint {
+        if let Some(steps) = &self.steps {
+            shooting.adopt_steps(steps);
+        }
+        let mut x = shooting.initial_point();
+        if let Some(values) = &self.values {
+            apply(shooting.plan(), values, &mut x);
+            shooting.set_initial_point(x.clone());
+        }
+        let (constraint_multipliers, bound_multipliers) =
+            match self.multipliers.as_ref().map(|m| m.apply(shooting.plan())) {
+                Some((rows, bounds)) => (Some(rows), Some(bounds)),
+                None => (None, None),
+            };
+        StartPoint {
+            x,
+            constraint_multipliers,
+            bound_multipliers,
+        }
+    }
+
+    /// Keeps what a solved step hands on (nothing of a point that is not finite).
+    pub fn keep(&mut self, shooting: &Shooting, result: &SqpResult) {
+        if !result.x.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let plan = shooting.plan();
+        self.values = Some(by_label(plan, &result.x));
+        self.steps = shooting.frozen_steps().cloned();
+        self.multipliers = WarmMultipliers::of(
+            plan,
+            &result.constraint_multipliers,
+            &result.bound_multipliers,
+        );
+    }
+
+    /// The next step chooses its own integrator steps (a different tolerance).
+    pub fn forget_steps(&mut self) {
+        self.steps = None;
+    }
 }
 
 /// Overwrites `x` (a point of `plan`) with the values `from` has for the same labels; copies

@@ -196,6 +196,15 @@ impl<'a> ScaledNlp<'a> {
         Ok(f * self.scaling.obj_scale)
     }
 
+    /// `Nlp::refresh` at scaled `x`: whether the functions there changed.
+    pub fn refresh(&mut self, x: &[f64]) -> Result<bool, EvalError> {
+        self.load_x(x);
+        let start = Instant::now();
+        let result = self.nlp.refresh(&self.x_unscaled);
+        self.counts.seconds += start.elapsed().as_secs_f64();
+        result
+    }
+
     /// Scaled objective gradient and Jacobian values at scaled `x`.
     pub fn eval_derivatives(
         &mut self,

@@ -19,7 +19,7 @@ pub mod shooting;
 pub use assemble::{assemble, TranscribeOptions};
 pub use guess::{simulate_guess, GuessError, SimulatedPhase};
 pub use plan::Plan;
-pub use shooting::{IntegratorChoice, Shooting};
+pub use shooting::{FrozenSteps, IntegratorChoice, Shooting};
 
 use crate::builtins::BuiltinLibrary;
 use crate::diag::Diagnostic;

@@ -9,6 +9,9 @@
 //! Knows nothing of syntax or the checker; owns the integrators, tape workspaces and buffers.
 //! `freeze_steps` records the step sequences so later evaluations replay them (frozen steps:
 //! finite differences then differentiate the same discrete map the sensitivities do).
+//! With DOPRI5 the solver's `Nlp::refresh` freezes them at its starting point and re-chooses
+//! them only at an accepted point whose replayed error estimates exceed `STALE_STEP_ERROR`
+//! times the tolerance (docs/integrators.md, "Frozen steps during the solve").
 //! The exact Lagrangian Hessian is in `shooting/hessian.rs`.
 
 mod hessian;
@@ -22,6 +25,16 @@ use crate::integrate::{
 use crate::nlp::{CscPattern, EvalError, Nlp, RowLabel};
 use crate::tape::TapeWorkspace;
 use std::ops::Range;
+
+/// A frozen step sequence is re-chosen at an accepted iterate when a replayed step's error
+/// estimate exceeds this multiple of the tolerance it was chosen for: below it the replay is
+/// about as accurate as a fresh choice (the local error grows with the fifth power of the step,
+/// so 10x the error is a step 1.6x longer than the control would take), and keeping the steps
+/// keeps the functions smooth from one iteration to the next.
+pub const STALE_STEP_ERROR: f64 = 10.0;
+
+/// The step sequences of a whole NLP: per group, per sub-interval.
+pub type FrozenSteps = Vec<Vec<StepSequence>>;
 
 /// Integration settings of the transcription.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,6 +182,11 @@ pub struct Shooting {
     frozen: Option<Vec<Vec<StepSequence>>>,
     recorded: Vec<Vec<StepSequence>>,
     recording: bool,
+    /// Whether the method chooses its steps (DOPRI5), so that `refresh` freezes them.
+    adaptive: bool,
+    /// The largest scaled step error estimate of the last evaluation, and where it was.
+    step_error: f64,
+    step_error_at: Vec<f64>,
     /// Number of interval integrations since construction (for reports and benches).
     pub integrations: usize,
 }
@@ -270,6 +288,9 @@ impl Shooting {
             frozen: None,
             recorded,
             recording: false,
+            adaptive: matches!(integrator, IntegratorChoice::Dopri5 { .. }),
+            step_error: 0.0,
+            step_error_at: Vec::new(),
             integrations: 0,
             plan,
         };
@@ -315,6 +336,54 @@ impl Shooting {
 
     pub fn unfreeze_steps(&mut self) {
         self.frozen = None;
+    }
+
+    /// `Nlp::refresh`: freezes the adaptive step sequences at `x` the first time, and later
+    /// re-chooses them at `x` when the frozen ones no longer fit (a replayed step's error
+    /// estimate above `STALE_STEP_ERROR`). Returns whether the functions changed.
+    pub fn refresh_steps(&mut self, x: &[f64]) -> Result<bool, EvalError> {
+        if !self.adaptive {
+            return Ok(false);
+        }
+        if self.frozen.is_some() {
+            if self.step_error_at != x {
+                let mut g = vec![0.0; self.plan.rows.len()];
+                self.evaluate(x, &mut g, None, &mut Sink::Discard, false)?;
+            }
+            if self.step_error <= STALE_STEP_ERROR {
+                return Ok(false);
+            }
+        }
+        self.freeze_steps(x)?;
+        Ok(true)
+    }
+
+    /// The frozen step sequences (per group, per sub-interval), if any.
+    pub fn frozen_steps(&self) -> Option<&FrozenSteps> {
+        self.frozen.as_ref()
+    }
+
+    /// Freezes the step sequences another NLP of the same grid froze (the previous step of a
+    /// solve sequence): its solution then starts this one on the same functions, where a
+    /// fresh choice would move them by about the integrator's tolerance. Sequences of another
+    /// grid (a group or sub-interval that does not match) are not taken: returns false.
+    pub fn adopt_steps(&mut self, steps: &[Vec<StepSequence>]) -> bool {
+        let fits = self.adaptive
+            && steps.len() == self.plan.groups.len()
+            && self.plan.groups.iter().zip(steps).all(|(group, seqs)| {
+                group.terminal
+                    || (seqs.len() == group.subs.len()
+                        && group.subs.iter().zip(seqs).all(|(sub, seq)| {
+                            seq.times.first() == Some(&sub.tau_a)
+                                && seq.times.last() == Some(&sub.tau_b)
+                        }))
+            });
+        if fits {
+            self.frozen = Some(steps.to_vec());
+            self.recorded = steps.to_vec();
+            self.step_error_at.clear();
+        }
+        fits
     }
 
     /// The node states of group `gi`'s trajectory at its output times, integrating with the
@@ -438,6 +507,8 @@ impl Shooting {
         for (row, value) in g.iter_mut().enumerate() {
             *value = self.plan.rows.constant[row];
         }
+        self.step_error = 0.0;
+        self.step_error_at.clear();
         if let Some(grad) = grad.as_deref_mut() {
             grad.fill(0.0);
         }
@@ -449,6 +520,7 @@ impl Shooting {
         for gi in 0..self.plan.groups.len() {
             self.evaluate_group(gi, x, g, sink, mode)?;
         }
+        self.step_error_at.extend_from_slice(x);
         // Mission tape.
         let m = &self.plan.mission;
         for (z, a) in self.mission_inputs.iter_mut().zip(&m.input_affine) {
@@ -531,9 +603,13 @@ impl Shooting {
         if !at.group.terminal {
             let frozen = self.frozen.as_ref().map(|f| &f[gi][..]);
             let (recording, recorded) = (self.recording, &mut self.recorded[gi]);
+            let step_error = &mut self.step_error;
             let record = |step: SubStep| {
-                if let (true, SubStep::Done { sub, output }) = (recording, step) {
-                    recorded[sub] = output.steps.clone();
+                if let SubStep::Done { sub, output } = step {
+                    *step_error = step_error.max(output.max_step_error);
+                    if recording {
+                        recorded[sub] = output.steps.clone();
+                    }
                 }
             };
             let integration = (&mut w.rhs, &mut w.integrator, &mut w.output);
@@ -1001,6 +1077,10 @@ impl Nlp for Shooting {
 
     fn eval_functions(&mut self, x: &[f64], g: &mut [f64]) -> Result<f64, EvalError> {
         self.evaluate(x, g, None, &mut Sink::Discard, false)
+    }
+
+    fn refresh(&mut self, x: &[f64]) -> Result<bool, EvalError> {
+        self.refresh_steps(x)
     }
 
     fn eval_derivatives(

@@ -312,6 +312,9 @@ fn scaled_start(
             started,
         ))
     };
+    if let Err(e) = problem.refresh(&x) {
+        return Err(early(e, problem));
+    }
     let mut g = vec![0.0; m];
     let f = match problem.eval_functions(&x, &mut g) {
         Ok(f) => f,

@@ -32,6 +32,7 @@ impl State {
         lambda: Vec<f64>,
         nu: Vec<f64>,
     ) -> Result<State, EvalError> {
+        problem.refresh(&x)?;
         let mut g = vec![0.0; problem.n_cons];
         let f = problem.eval_functions(&x, &mut g)?;
         let mut grad = vec![0.0; problem.n_vars];

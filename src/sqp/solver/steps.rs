@@ -378,8 +378,21 @@ impl Solver<'_> {
 
     /// The move to the accepted point: damped multipliers, new derivatives, the Hessian
     /// update, the divergence test and the log's record of the iteration.
-    pub(super) fn accept(&mut self, step: Step, accepted: Accepted) -> Flow {
+    pub(super) fn accept(&mut self, step: Step, mut accepted: Accepted) -> Flow {
         self.info.just_reset = false;
+        // The NLP may re-choose its discretisation here (frozen integrator steps that no
+        // longer fit): the functions at the new point are then those of the new one.
+        let refreshed = self.problem.refresh(&accepted.x).and_then(|changed| {
+            if changed {
+                self.log
+                    .detail("the NLP re-chose its discretisation here (integrator steps)");
+                accepted.f = self.problem.eval_functions(&accepted.x, &mut accepted.g)?;
+            }
+            Ok(())
+        });
+        if let Err(e) = refreshed {
+            return Break(Pass::Stop(SqpStatus::EvaluationError(e)));
+        }
         if accepted.second_order {
             self.info.soc_accepted += 1;
         }
