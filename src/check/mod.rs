@@ -320,7 +320,7 @@ impl<'a> Checker<'a> {
                     axes: Vec::new(),
                     values: Vec::new(),
                     result_dim: ir::Dim::NONE,
-                    method: ir::Interpolation::Linear,
+                    method: tables::DEFAULT_METHOD,
                     outside: ir::Outside::Clamp,
                     span: name.span,
                 });

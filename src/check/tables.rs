@@ -7,6 +7,13 @@ use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim};
 use crate::syntax::ast;
 
+/// The method of a table that names none: pchip, everywhere (docs/language.md §3). C1 so that a
+/// table read inside the dynamics (a drag coefficient against Mach) keeps the shooting
+/// functions differentiable in the NLP variables, and monotone between the knots so that it
+/// adds no wiggles to the data. Not chosen by where the table is used: the same table gives the
+/// same numbers in the dynamics, a cost and an output.
+pub(crate) const DEFAULT_METHOD: ir::Interpolation = ir::Interpolation::Pchip;
+
 /// Data read from a table's source, in the units of its signature.
 struct RawTable {
     axes: Vec<Vec<f64>>,
@@ -47,7 +54,7 @@ impl Checker<'_> {
             self.tables[id].ok = false;
             return false;
         };
-        if !self.table_axes_valid(&decl, &raw, method) {
+        if !self.table_axes_valid(&decl, &raw) {
             self.tables[id].ok = false;
             return false;
         }
@@ -88,7 +95,7 @@ impl Checker<'_> {
     /// reported: false).
     fn table_options(&mut self, decl: &ast::TableDecl) -> (ir::Interpolation, ir::Outside, bool) {
         let mut ok = true;
-        let mut method = ir::Interpolation::Linear;
+        let mut method = DEFAULT_METHOD;
         let mut outside = ir::Outside::Clamp;
         for opt in &decl.options {
             match opt.name.as_str() {
@@ -102,7 +109,7 @@ impl Checker<'_> {
                     self.report(
                         Diagnostic::error("E0707", format!("unknown table option `{other}`"))
                             .with_primary(opt.span, "not an interpolation method or outside rule")
-                            .with_help("methods: `linear`, `pchip`, `spline`; outside the table: `clamp`, `extrapolate`, `strict`"),
+                            .with_help("methods: `pchip` (the default), `linear`, `spline`; outside the table: `clamp` (the default), `extrapolate`, `strict`"),
                     );
                     ok = false;
                 }
@@ -145,12 +152,7 @@ impl Checker<'_> {
     }
 
     /// Whether every axis increases strictly and has enough points (each problem reported).
-    fn table_axes_valid(
-        &mut self,
-        decl: &ast::TableDecl,
-        raw: &RawTable,
-        method: ir::Interpolation,
-    ) -> bool {
+    fn table_axes_valid(&mut self, decl: &ast::TableDecl, raw: &RawTable) -> bool {
         let mut ok = true;
         for (k, axis) in raw.axes.iter().enumerate() {
             if let Some(bad) = axis
@@ -177,12 +179,9 @@ impl Checker<'_> {
                 );
                 ok = false;
             }
-            let min_points = if method == ir::Interpolation::Linear {
-                2
-            } else {
-                3
-            };
-            if axis.len() < min_points.min(2) {
+            // Two points suffice for every method: with two knots the pchip and natural-spline
+            // slopes are both the secant, so the cubic is the straight line, as `linear`.
+            if axis.len() < 2 {
                 self.report(
                     Diagnostic::error(
                         "E0705",

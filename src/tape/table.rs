@@ -603,6 +603,53 @@ mod tests {
     }
 
     #[test]
+    fn two_knots_are_the_straight_line_for_every_method() {
+        // With two knots the pchip and natural-spline slopes are the secant: the cubic is the
+        // line through the two points, as `linear` (the checker accepts two points for all).
+        let line = |x: f64| 1.0 + 0.5 * (x + 2.0);
+        for kind in [
+            Interpolation::Linear,
+            Interpolation::Pchip,
+            Interpolation::Spline,
+        ] {
+            let t = Table::new_1d(
+                "t",
+                vec![-2.0, 2.0],
+                vec![line(-2.0), line(2.0)],
+                kind,
+                Outside::Clamp,
+            )
+            .expect("valid");
+            let (mut d, mut dd) = ([0.0; 1], [0.0; 1]);
+            for x in [-2.0, -1.3, 0.0, 0.7, 2.0] {
+                let v = t.eval(&[x], true, true, &mut d, &mut dd).expect("inside");
+                assert!((v - line(x)).abs() < 1e-14, "{kind} at {x}: {v}");
+                assert!(
+                    (d[0] - 0.5).abs() < 1e-14 && dd[0].abs() < 1e-14,
+                    "{kind} at {x}"
+                );
+            }
+        }
+        let t = Table::new_2d(
+            "z",
+            vec![0.0, 1.0],
+            vec![0.0, 2.0],
+            vec![0.0, 2.0, 1.0, 5.0],
+            Interpolation::Pchip,
+            Outside::Clamp,
+        )
+        .expect("valid");
+        let (mut d, mut dd) = ([0.0; 2], [0.0; 3]);
+        // The bilinear z = x + y + x y through the four corners.
+        let v = t
+            .eval(&[0.25, 1.5], true, true, &mut d, &mut dd)
+            .expect("inside");
+        assert!((v - (0.25 + 1.5 + 0.375)).abs() < 1e-14, "{v}");
+        assert!((d[0] - 2.5).abs() < 1e-14 && (d[1] - 1.25).abs() < 1e-14);
+        assert!(dd[0].abs() < 1e-14 && (dd[1] - 1.0).abs() < 1e-14 && dd[2].abs() < 1e-14);
+    }
+
+    #[test]
     fn bad_tables_are_errors() {
         assert!(matches!(
             Table::new_1d(
