@@ -172,6 +172,8 @@ struct Info {
     escapes: usize,
     /// Iterations in a row at the acceptable level with a stalled objective.
     acceptable_count: usize,
+    /// Whether a stall at the acceptable level has had its fresh start (steps.rs).
+    fresh_start_done: bool,
     previous_f: Option<f64>,
     /// The scaled objective at the start, for the runaway test.
     f_start: f64,

@@ -434,6 +434,7 @@ fn new_info(f_start: f64) -> Info {
         unbounded_qps: 0,
         escapes: 0,
         acceptable_count: 0,
+        fresh_start_done: false,
         previous_f: None,
         f_start,
         just_reset: false,

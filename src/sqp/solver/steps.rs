@@ -171,12 +171,39 @@ impl Solver<'_> {
             }
         };
         info.previous_f = Some(self.state.f);
+        if stopping == Some(SqpStatus::Acceptable) && !info.fresh_start_done {
+            self.fresh_start();
+            return Break(Pass::Again);
+        }
+        let info = &mut self.info;
         if let Some(status) = stopping {
             info.candidate = Some(status);
             return Break(Pass::Again);
         }
         info.acceptable_now = level != KktLevel::No;
         Continue(())
+    }
+
+    /// The first stall at the acceptable level starts afresh at the same point, once: the
+    /// Hessian blocks reset and the multipliers zero, so that the next QP's multipliers are
+    /// the QP's own and not the damped history of the iterations that stalled (what a
+    /// mission's extra `polish` step used to do by hand). A point that is a regular KKT point
+    /// then passes the test at the tolerance; one that is not stalls again and ends
+    /// `Acceptable`.
+    fn fresh_start(&mut self) {
+        self.info.fresh_start_done = true;
+        self.info.acceptable_count = 0;
+        self.info.history.clear();
+        let r = self.hessian.approx.reset_all();
+        self.info.just_reset = true;
+        self.state.lambda.fill(0.0);
+        self.state.nu.fill(0.0);
+        self.hessian.lambda.fill(0.0);
+        self.log.note(&format!(
+            "acceptable level for {} iterations with the objective stalled: a fresh start \
+             at this point ({r} Hessian blocks reset, multipliers from the next QP)",
+            self.settings.acceptable_iterations
+        ));
     }
 
     /// The iteration and time limits and the stop request; gives the time left.
