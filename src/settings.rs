@@ -123,6 +123,12 @@ pub const KEYS: &[Key] = &[
         doc: "on a cold start, the multipliers that stationarity fixes from the integrals the cost reads",
     },
     Key {
+        key: "sqp.least_norm_multipliers",
+        kind: Kind::Bool,
+        default: "true",
+        doc: "the normal QP's multipliers of linearly dependent active rows replaced by the least-norm ones",
+    },
+    Key {
         key: "sqp.qp_prediction",
         kind: Kind::Bool,
         default: "true",

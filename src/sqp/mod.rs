@@ -5,7 +5,7 @@
 //! `result` (the result and the multiplier sign convention), `scaling` (scale factors and
 //! the scaled view of the NLP), `qp` (Clarabel QPs: layout, data, status), `hessian` (block
 //! quasi-Newton and exact Hessians, convexification), `merit` (l1 merit, penalty, step
-//! lengths), `termination` (KKT measures), `log` (iteration table), `stop` (the Ctrl-C stop request), `start` (cold-start
+//! lengths), `least_norm` (the least-norm multipliers of a QP's active rows), `termination` (KKT measures), `log` (iteration table), `stop` (the Ctrl-C stop request), `start` (cold-start
 //! multipliers), `solver` (the solver object: its set-up, the named steps of its loop, one
 //! `recover` for every retry and fallback) with `solver/restoration` (feasibility restoration
 //! before a point is called infeasible) and `solver/second_order` (the second-order check of a
@@ -14,6 +14,7 @@
 
 pub mod augment;
 pub mod hessian;
+pub mod least_norm;
 pub mod log;
 pub mod merit;
 pub mod qp;

@@ -18,6 +18,7 @@
 // `vec![0..n]` is one Hessian block covering all variables, as intended.
 #![allow(clippy::single_range_in_vec_init)]
 
+use super::least_norm::Activity;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use std::ops::Range;
@@ -567,6 +568,30 @@ impl QpLayout {
                 predicted: false,
             },
         )
+    }
+
+    /// The activity of every constraint row (`cons`) and variable bound (`vars`) in a QP
+    /// answer's `active` flags (one per NonnegativeCone row, `QpSolution::active`).
+    pub fn activities(&self, active: &[bool], cons: &mut Vec<Activity>, vars: &mut Vec<Activity>) {
+        let on = |r: Option<usize>| {
+            r.is_some_and(|r| {
+                r >= self.n_zero_rows && active.get(r - self.n_zero_rows) == Some(&true)
+            })
+        };
+        let of = |eq: Option<usize>, up: Option<usize>, lo: Option<usize>| match (
+            eq.is_some(),
+            on(up),
+            on(lo),
+        ) {
+            (true, _, _) | (false, true, true) => Activity::Equality,
+            (false, true, false) => Activity::Upper,
+            (false, false, true) => Activity::Lower,
+            (false, false, false) => Activity::Inactive,
+        };
+        cons.clear();
+        cons.extend((0..self.n_cons).map(|i| of(self.eq_row[i], self.up_row[i], self.lo_row[i])));
+        vars.clear();
+        vars.extend((0..self.n_vars).map(|j| of(self.fix_row[j], self.ub_row[j], self.lb_row[j])));
     }
 
     /// Maps Clarabel's primal x and duals z (full row order; `a_values` in the layout's A

@@ -132,6 +132,11 @@ pub struct SqpSettings {
     /// its bounds the multiplier stationarity fixes for it (start.rs), e.g. an integral's tie
     /// row the cost's weight. Key `sqp.start_multipliers`; default true.
     pub start_multipliers: bool,
+    /// Replace the normal QP's multipliers of its active rows by the least-norm ones with
+    /// the same stationarity (least_norm.rs) when those are smaller: linearly dependent
+    /// active rows leave the QP's multipliers non-unique. Key
+    /// `sqp.least_norm_multipliers`; default true.
+    pub least_norm_multipliers: bool,
     /// With `hessian = "exact"`: try each normal QP first on the last QP's active set
     /// (qp/predict.rs), one factorisation instead of a full interior-point solve when the
     /// active set has settled. Quasi-Newton Hessians never predict (solver/setup.rs says why).
@@ -176,6 +181,7 @@ impl Default for SqpSettings {
             hessian_min_eigenvalue: 1e-8,
             hessian_augmentation: true,
             start_multipliers: true,
+            least_norm_multipliers: true,
             qp_prediction: true,
             qp_max_iterations: 200,
             qp_tolerance: 1e-10,
@@ -365,6 +371,7 @@ impl SqpSettings {
             "sqp.scaling" => next.scaling = boolean(key, &value)?,
             "sqp.hessian_augmentation" => next.hessian_augmentation = boolean(key, &value)?,
             "sqp.start_multipliers" => next.start_multipliers = boolean(key, &value)?,
+            "sqp.least_norm_multipliers" => next.least_norm_multipliers = boolean(key, &value)?,
             "sqp.qp_prediction" => next.qp_prediction = boolean(key, &value)?,
             "sqp.elastic_penalty" => {
                 let v = number(key, &value)?;

@@ -7,6 +7,7 @@
 //! `recover.rs` what a failed QP leads to.
 
 use super::state::State;
+use crate::sqp::least_norm::{Activity, LeastNorm, Projection};
 use crate::sqp::qp::{KeptSolver, QpBounds, QpData, QpLayout, QpOptions, QpSolution};
 use crate::sqp::settings::SqpSettings;
 use crate::sqp::termination::KktMeasures;
@@ -27,6 +28,45 @@ pub(super) struct Qps {
     pub iterations: usize,
     pub seconds: f64,
     pub prediction: Prediction,
+    pub least_norm: LeastNormState,
+}
+
+/// The least-norm multipliers of the normal QP's active rows (`least_norm.rs`) and the
+/// activity buffers they are computed with.
+pub(super) struct LeastNormState {
+    /// `None` when `sqp.least_norm_multipliers` is off or the Jacobian is too dense for it.
+    pub projection: Option<LeastNorm>,
+    pub constraints: Vec<Activity>,
+    pub variables: Vec<Activity>,
+    /// QPs whose multipliers were replaced.
+    pub replaced: usize,
+}
+
+impl Qps {
+    /// Replaces a normal QP answer's multipliers by the least-norm ones of its active set
+    /// `active` (`QpSolution::active`) where those are smaller (`LeastNorm::project`).
+    pub fn least_norm_multipliers(
+        &mut self,
+        jac: &[f64],
+        active: &[bool],
+        lambda: &mut [f64],
+        nu: &mut [f64],
+    ) -> Projection {
+        let ln = &mut self.least_norm;
+        let Some(projection) = &mut ln.projection else {
+            return Projection::Kept;
+        };
+        if active.len() != self.normal.n_rows - self.normal.n_zero_rows {
+            return Projection::Kept;
+        }
+        self.normal
+            .activities(active, &mut ln.constraints, &mut ln.variables);
+        let result = projection.project(jac, &ln.constraints, &ln.variables, lambda, nu);
+        if matches!(result, Projection::Replaced { .. }) {
+            ln.replaced += 1;
+        }
+        result
+    }
 }
 
 /// When a normal QP is first tried on the last one's active set (`qp/predict.rs`).

@@ -8,6 +8,7 @@
 mod check;
 
 use super::finish::{empty_result, finish_early};
+use super::qps::LeastNormState;
 use super::qps::{Prediction, Qps};
 use super::state::{LastIteration, State};
 use super::{
@@ -16,6 +17,7 @@ use super::{
 use crate::nlp::{CscPattern, Nlp, NominalSource};
 use crate::sqp::augment::Augmentation;
 use crate::sqp::hessian::{blocks_covering, is_partition, HessianApprox};
+use crate::sqp::least_norm::LeastNorm;
 use crate::sqp::log::IterationLog;
 use crate::sqp::qp::{KeptSolver, QpLayout};
 use crate::sqp::result::SqpResult;
@@ -270,6 +272,16 @@ fn qp_layouts(settings: &SqpSettings, bounds: &Bounds, blocks: &[Range<usize>]) 
         solves: 0,
         iterations: 0,
         seconds: 0.0,
+        least_norm: LeastNormState {
+            projection: if settings.least_norm_multipliers {
+                LeastNorm::new(pattern)
+            } else {
+                None
+            },
+            constraints: Vec::new(),
+            variables: Vec::new(),
+            replaced: 0,
+        },
         prediction: Prediction {
             // Quasi-Newton Hessians are not predicted: with block SR1 the predicted steps
             // cost Ariane case 1 four more iterations (41 -> 45) at the same time, and at

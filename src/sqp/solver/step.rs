@@ -24,6 +24,9 @@ pub(super) struct Step {
     pub qp_iterations: u32,
     /// Solved on the last QP's active set (`qp/predict.rs`).
     pub predicted: bool,
+    /// The normal QP's active NonnegativeCone rows (`QpSolution::active`; empty for an
+    /// elastic step).
+    pub active: Vec<bool>,
 }
 
 /// What the QP stage gives.
@@ -72,6 +75,7 @@ pub(super) fn compute_step(
             status: sol.status,
             qp_iterations: sol.iterations,
             predicted: sol.predicted,
+            active: sol.active,
         });
     }
     if sol.status == SolverStatus::MaxTime {
@@ -144,5 +148,6 @@ pub(super) fn compute_step(
         status: sol.status,
         qp_iterations: iterations,
         predicted: false,
+        active: Vec::new(),
     })
 }

@@ -14,6 +14,7 @@ use super::second_order::{self, Verdict};
 use super::state::{LastIteration, State};
 use super::step::{compute_step, Step, StepOutcome};
 use super::{inf_norm, Flow, Pass, Solver};
+use crate::sqp::least_norm::Projection;
 use crate::sqp::log::LogRow;
 use crate::sqp::merit::{merit, row_violations, update_weights};
 use crate::sqp::status::SqpStatus;
@@ -259,7 +260,7 @@ impl Solver<'_> {
             time_left,
             &mut self.log,
         );
-        let step = match outcome {
+        let mut step = match outcome {
             StepOutcome::Step(s) => s,
             StepOutcome::Infeasible => return Break(self.recover(Trouble::Infeasible).into()),
             StepOutcome::TimeLimit => return Break(Pass::Stop(SqpStatus::TimeLimit)),
@@ -269,6 +270,20 @@ impl Solver<'_> {
         };
         if step.elastic {
             self.info.elastic_iterations += 1;
+        } else {
+            let projection = self.qps.least_norm_multipliers(
+                &self.state.jac,
+                &step.active,
+                &mut step.lambda,
+                &mut step.nu,
+            );
+            if let (Projection::Replaced { before, after }, true) =
+                (projection, self.log.level >= 2)
+            {
+                self.log.detail(&format!(
+                    "least-norm multipliers of the active rows: largest {before:.3e} -> {after:.3e}"
+                ));
+            }
         }
         Continue(step)
     }
