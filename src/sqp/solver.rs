@@ -174,6 +174,8 @@ struct Info {
     acceptable_count: usize,
     /// Whether a stall at the acceptable level has had its fresh start (steps.rs).
     fresh_start_done: bool,
+    /// The acceptable iterate the fresh start began at, the result if what follows fails.
+    before_fresh_start: Option<State>,
     previous_f: Option<f64>,
     /// The scaled objective at the start, for the runaway test.
     f_start: f64,
@@ -267,7 +269,25 @@ impl Solver<'_> {
                 ControlFlow::Break(Pass::Stop(status)) => break status,
             }
         };
+        let status = self.after_fresh_start(status);
         self.finish(status)
+    }
+
+    /// A solve that failed after its fresh start (steps.rs) ends where the fresh start began,
+    /// at the acceptable point with its multipliers: the first-order verdict stands.
+    fn after_fresh_start(&mut self, status: SqpStatus) -> SqpStatus {
+        let failed = !status.is_success() && status != SqpStatus::Interrupted;
+        match self.info.before_fresh_start.take() {
+            Some(state) if failed => {
+                self.log.note(&format!(
+                    "after the fresh start: {status}; the solve ends at the acceptable point \
+                     where it began"
+                ));
+                self.state = state;
+                SqpStatus::Acceptable
+            }
+            _ => status,
+        }
     }
 
     /// One pass: the steps of one iteration at the current point (`steps.rs`).

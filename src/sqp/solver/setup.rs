@@ -447,6 +447,7 @@ fn new_info(f_start: f64) -> Info {
         escapes: 0,
         acceptable_count: 0,
         fresh_start_done: false,
+        before_fresh_start: None,
         previous_f: None,
         f_start,
         just_reset: false,

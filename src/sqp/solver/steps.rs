@@ -193,6 +193,7 @@ impl Solver<'_> {
     /// `Acceptable`.
     fn fresh_start(&mut self) {
         self.info.fresh_start_done = true;
+        self.info.before_fresh_start = Some(self.state.clone());
         self.info.acceptable_count = 0;
         self.info.history.clear();
         let r = self.hessian.approx.reset_all();
