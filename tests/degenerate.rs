@@ -3,8 +3,9 @@
 //! solved as a user runs them. Each must converge to the problem's analytic optimum, in no more
 //! iterations than its twin plus 20 %.
 //!
-//! Without least-norm multipliers `bound_at_equality.ocp` took 11 iterations against its
-//! twin's 6 (the bound's and the equality's multipliers drift apart along their sum).
+//! These problems are small: the degeneracy that still costs iterations is Ariane-sized (the
+//! jettison event repeating the heat-flux bound, models/ariane5/single_common.ocp), which the
+//! missions still avoid by hand (issue 20, docs/solver.md "Linearly dependent active rows").
 
 use ocp::sqp::SqpStatus;
 use std::path::Path;
