@@ -41,8 +41,8 @@ fn case1_converges_from_its_file_near_the_papers_table_5() {
 
 #[test]
 fn case2_solves_from_its_file_near_the_papers_table_5() {
-    // Full grid (the file as it is; 261 SQP iterations, 2-4 minutes on the loaded 2-core
-    // machine). Its steps end at the acceptable level, not `Converged`: the SQP crawls along
+    // Full grid (the file as it is; about 560 SQP iterations over its steps and re-solve,
+    // about 35 s of CPU with frozen DOPRI5 steps, docs/results.md). Its steps end at the acceptable level, not `Converged`: the SQP crawls along
     // the direction that slides the second burn along the orbit (docs/results.md, case 2).
     let outcome = solve_acceptable_and_verified("case2");
     // Paper, Table 5, case 2: inclination of the second orbit 93.9 deg; the issue's
