@@ -3,9 +3,11 @@
 //! solved as a user runs them. Each must converge to the problem's analytic optimum, in no more
 //! iterations than its twin plus 20 %.
 //!
-//! These problems are small: the degeneracy that still costs iterations is Ariane-sized (the
-//! jettison event repeating the heat-flux bound, models/ariane5/single_common.ocp), which the
-//! missions still avoid by hand (issue 20, docs/solver.md "Linearly dependent active rows").
+//! These problems are small; the Ariane-sized case of the last pattern (the fairing jettison
+//! event repeating the core phase's heat-flux bound, models/ariane5/single_common.ocp) is
+//! solved by `tests/ariane5_single.rs` and `tests/ariane5_dual.rs` with the bound as written:
+//! the transcription leaves the implied row out (docs/transcription.md, "Rows implied at a
+//! phase's first node"), which the last test here checks on the small twin pair.
 
 use ocp::sqp::SqpStatus;
 use std::path::Path;
@@ -75,4 +77,29 @@ fn an_event_equal_to_a_path_bound_across_a_phase_link() {
     // (models/classic/bryson_denham.ocp: 4.000893 on the same grid).
     let twin = "tests/degenerate/split.ocp";
     compare("tests/degenerate/event_at_path_bound.ocp", twin, 4.0, 5e-4);
+}
+
+/// Rows labelled `path constraint 1` at node 0 of phase `b` in the NLP of `path`.
+fn path_rows_at_the_first_node(path: &str) -> usize {
+    use ocp::nlp::Nlp;
+    let mut session = ocp::Session::new(ocp::FsWorld::default());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    let mission = session.check(&root).expect("the mission checks");
+    let config = session.config(&mission).expect("its settings are valid");
+    let nlp = session
+        .transcribe(&mission, &config)
+        .expect("the mission transcribes");
+    nlp.con_labels()
+        .iter()
+        .filter(|l| l.phase == "b" && l.node == Some(0) && l.name == "path constraint 1")
+        .count()
+}
+
+#[test]
+fn a_path_row_the_predecessors_final_event_fixes_is_left_out_at_the_first_node() {
+    assert_eq!(path_rows_at_the_first_node("tests/degenerate/split.ocp"), 1);
+    assert_eq!(
+        path_rows_at_the_first_node("tests/degenerate/event_at_path_bound.ocp"),
+        0
+    );
 }

@@ -30,6 +30,7 @@ pub use constraint::{constraint_function, constraint_rows, ConstraintFunction};
 pub use mission::lower_mission;
 pub use model::lower_model_rhs;
 pub use point::lower_phase_functions;
+pub(crate) use same::same_expr;
 
 use crate::ir::{self, ParamId, PhaseId};
 use crate::tape::Function;

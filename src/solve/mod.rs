@@ -214,7 +214,7 @@ pub fn solve_mission(
         ));
         (shooting, result) = (s, r);
         verification = verify_result(program, library, &config, &last_step, &result);
-        if verification.max_violation > 0.1 * before {
+        if verification.max_violation > 0.9 * before {
             // Not the integration's error (the node gaps the solve left, amplified along an
             // unstable trajectory): a tighter tolerance again would not help either.
             break;

@@ -15,6 +15,7 @@
 //! never guesses values beyond bounds-derived defaults (that is `guess`). Errors are E11xx
 //! diagnostics on the source span that cannot be transcribed.
 
+mod implied;
 mod links;
 mod mission;
 mod nodes;

@@ -23,8 +23,8 @@ const FINAL_CORRECTION_FRACTION: f64 = 1e-2;
 impl Solver<'_> {
     /// The final correction (for a converged point), the closing notes and the result.
     pub(super) fn finish(mut self, status: SqpStatus) -> SqpResult {
-        if status == SqpStatus::Converged {
-            self.final_correction();
+        if status.is_success() {
+            self.final_correction(status == SqpStatus::Converged);
         }
         let measures = self.measure();
         let settings = self.settings;
@@ -51,12 +51,14 @@ impl Solver<'_> {
         self.result(status, &measures)
     }
 
-    /// Final correction: a converged point that is not exactly feasible gets one full QP step
-    /// (a Newton step on the active set, which squares the violation), kept only when the new
-    /// point passes the convergence test as well. Without it the last iterate's violation is
+    /// Final correction: a converged (or acceptable) point that is not exactly feasible gets
+    /// one full QP step (a Newton step on the active set, which squares the violation), kept
+    /// only when the new point passes the same test as well (`converged`: the convergence
+    /// test; otherwise the acceptable level). An acceptable point's node gaps are what the
+    /// verification's single shooting amplifies along an unstable trajectory. Without it the last iterate's violation is
     /// whatever the previous step left below the scaled tolerance: on HS106, whose rows hold
     /// terms of 1e7, 1.2e-8 in the rows' own units.
-    fn final_correction(&mut self) {
+    fn final_correction(&mut self, converged: bool) {
         let elapsed = self.timers.elapsed();
         let before = self.measure().scaled;
         // Below a hundredth of the tolerance squaring the violation buys nothing a user
@@ -73,7 +75,7 @@ impl Solver<'_> {
             (&self.bounds.kkt(), &self.bounds.view()),
             &self.state,
             &self.hessian.qp(),
-            &self.tolerances,
+            (&self.tolerances, converged),
             settings.time_limit - elapsed,
             &mut self.work.kkt,
         );
@@ -142,9 +144,9 @@ impl Solver<'_> {
     }
 }
 
-/// The final correction step at a converged `state`: the full step of the normal QP, with
-/// the QP's multipliers. `None` when the QP or an evaluation fails, or when the new point is
-/// not converged or not less violated.
+/// The final correction step at a converged (or acceptable) `state`: the full step of the
+/// normal QP, with the QP's multipliers. `None` when the QP or an evaluation fails, or when
+/// the new point does not pass the same test or is not less violated.
 #[allow(clippy::too_many_arguments)]
 fn correction_step(
     problem: &mut ScaledNlp<'_>,
@@ -153,7 +155,7 @@ fn correction_step(
     kkt: (&KktBounds<'_>, &UnscaledView<'_>),
     state: &State,
     hessian: &QpHessian<'_>,
-    tolerances: &KktTolerances,
+    (tolerances, converged): (&KktTolerances, bool),
     time_left: f64,
     work: &mut KktWork,
 ) -> Option<(State, u32)> {
@@ -173,9 +175,12 @@ fn correction_step(
     let (kkt_bounds, kkt_view) = kkt;
     let before = state.measure(kkt_bounds, kkt_view, work);
     let after = corrected.measure(kkt_bounds, kkt_view, work);
-    (tolerances.level_of_both(&after) == KktLevel::Converged
-        && after.scaled.primal < before.scaled.primal)
-        .then_some((corrected, sol.iterations))
+    let level = tolerances.level_of_both(&after);
+    let passes = match converged {
+        true => level == KktLevel::Converged,
+        false => level != KktLevel::No,
+    };
+    (passes && after.scaled.primal < before.scaled.primal).then_some((corrected, sol.iterations))
 }
 
 /// The result of a solve that ends before its first iteration: no point, no values.

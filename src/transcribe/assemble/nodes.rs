@@ -7,7 +7,7 @@
 //! Lays out only; the integration of a group is `shooting`'s.
 
 use super::{
-    bounds_of, constraint_rows, default_in, label, nominal_of, unit_of, Affine, Assembler,
+    bounds_of, constraint_rows, default_in, implied, label, nominal_of, unit_of, Affine, Assembler,
     WrittenRow, TAU_EPS, UNALLOCATED,
 };
 use crate::diag::Diagnostic;
@@ -30,6 +30,9 @@ struct PointRow {
     output: usize,
     kind: RowKind,
     row: WrittenRow,
+    /// A path row that an equality fixes at the phase's first node (implied.rs): not placed
+    /// there.
+    implied_at_start: bool,
 }
 
 /// What every node block of one phase reads.
@@ -279,10 +282,13 @@ impl Assembler<'_> {
         let bounds = constraint_rows(program, options, &phase.node_bounds, bound_name)
             .map(|c| (RowKind::NodeBound, c));
         for (kind, c) in path.chain(bounds) {
+            let implied_at_start = kind == RowKind::Path
+                && implied::implied_at_start(program, options, pid, &c.expr, c.row.bounds);
             point_rows.push(PointRow {
                 output: point_exprs.len(),
                 kind,
                 row: c.row,
+                implied_at_start,
             });
             point_exprs.push(c.expr);
         }
@@ -470,6 +476,7 @@ impl Assembler<'_> {
         let at_node = ctx
             .point_rows
             .iter()
+            .filter(|r| !(j == 0 && r.implied_at_start))
             .map(|r| {
                 let row = r
                     .row
