@@ -105,15 +105,7 @@ impl Augmentation {
                 }
             }
         }
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        for c in &mut columns {
-            c.sort_unstable();
-            c.dedup();
-            row_idx.extend_from_slice(c);
-            col_ptr.push(row_idx.len());
-        }
+        let (col_ptr, row_idx) = compress_columns(&mut columns);
         if row_idx.len() > MAX_GROWTH * (p_row_idx.len() + n) {
             return None;
         }
@@ -255,6 +247,21 @@ impl Augmentation {
         }
         None
     }
+}
+
+/// The CSC column pointers and row indices of a pattern given as one list of row indices per
+/// column (each list sorted and deduplicated in place).
+pub(super) fn compress_columns(columns: &mut [Vec<usize>]) -> (Vec<usize>, Vec<usize>) {
+    let mut col_ptr = Vec::with_capacity(columns.len() + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for c in columns.iter_mut() {
+        c.sort_unstable();
+        c.dedup();
+        row_idx.extend_from_slice(c);
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx)
 }
 
 #[cfg(test)]

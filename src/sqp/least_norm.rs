@@ -127,15 +127,7 @@ impl LeastNorm {
                 }
             }
         }
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
-        col_ptr.push(0);
-        for c in &mut columns {
-            c.sort_unstable();
-            c.dedup();
-            row_idx.extend_from_slice(c);
-            col_ptr.push(row_idx.len());
-        }
+        let (col_ptr, row_idx) = super::augment::compress_columns(&mut columns);
         let position = |i: usize, j: usize| -> usize {
             let col = &row_idx[col_ptr[j]..col_ptr[j + 1]];
             // Every (i, j) looked up here was inserted into column j above.
