@@ -139,10 +139,11 @@ fn run_step(
     carry: &mut warm::Carry,
     log: &mut dyn Write,
 ) -> Result<(Shooting, SqpResult), Diagnostic> {
-    let mut shooting = build(program, library, config, without, &config.integrator())?;
-    let start = carry.start(&mut shooting);
+    let integrator = config.integrator();
+    let mut shooting = build(program, library, config, without, &integrator)?;
+    let start = carry.start(&mut shooting, &integrator);
     let result = sqp::solve_from(&mut shooting, &config.sqp, Some(&start), log);
-    carry.keep(&shooting, &result);
+    carry.keep(&shooting, &integrator, &result);
     Ok((shooting, result))
 }
 

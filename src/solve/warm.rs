@@ -12,7 +12,9 @@ use crate::ir::Program;
 use crate::nlp::{Nlp, RowLabel};
 use crate::report::{self, Solution};
 use crate::sqp::{SqpResult, StartPoint};
-use crate::transcribe::{self, controls::Kind, layout::VarMeaning, FrozenSteps, Plan, Shooting};
+use crate::transcribe::{
+    self, controls::Kind, layout::VarMeaning, FrozenSteps, IntegratorChoice, Plan, Shooting,
+};
 use std::collections::HashMap;
 
 fn key(label: &RowLabel) -> (String, Option<usize>, String) {
@@ -92,13 +94,14 @@ impl WarmMultipliers {
 }
 
 /// What one solve step hands the next: the point by variable meaning, the multipliers by row
-/// and variable meaning, and the frozen integrator steps (taken when the grid is the same, so
-/// that the next step starts on the same functions).
+/// and variable meaning, and the frozen integrator steps (taken when the grid and the
+/// integrator settings are the same, so that the next step starts on the same functions).
 #[derive(Default)]
 pub struct Carry {
     values: Option<super::WarmValues>,
     multipliers: Option<WarmMultipliers>,
-    steps: Option<FrozenSteps>,
+    /// The frozen steps and the integrator they were chosen by.
+    steps: Option<(FrozenSteps, IntegratorChoice)>,
 }
 
 impl Carry {
@@ -110,10 +113,14 @@ impl Carry {
         }
     }
 
-    /// The start of the next step's NLP `shooting` (whose initial point it also sets).
-    pub fn start(&self, shooting: &mut Shooting) -> StartPoint {
-        if let Some(steps) = &self.steps {
-            shooting.adopt_steps(steps);
+    /// The start of the next step's NLP `shooting`, integrated by `integrator` (whose initial
+    /// point it also sets).
+    pub fn start(&self, shooting: &mut Shooting, integrator: &IntegratorChoice) -> StartPoint {
+        match &self.steps {
+            Some((steps, chosen_by)) if chosen_by == integrator => {
+                shooting.adopt_steps(steps);
+            }
+            _ => {}
         }
         let mut x = shooting.initial_point();
         if let Some(values) = &self.values {
@@ -133,13 +140,15 @@ impl Carry {
     }
 
     /// Keeps what a solved step hands on (nothing of a point that is not finite).
-    pub fn keep(&mut self, shooting: &Shooting, result: &SqpResult) {
+    pub fn keep(&mut self, shooting: &Shooting, integrator: &IntegratorChoice, result: &SqpResult) {
         if !result.x.iter().all(|v| v.is_finite()) {
             return;
         }
         let plan = shooting.plan();
         self.values = Some(by_label(plan, &result.x));
-        self.steps = shooting.frozen_steps().cloned();
+        self.steps = shooting
+            .frozen_steps()
+            .map(|steps| (steps.clone(), integrator.clone()));
         self.multipliers = WarmMultipliers::of(
             plan,
             &result.constraint_multipliers,
