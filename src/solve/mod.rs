@@ -202,8 +202,8 @@ pub fn solve_mission(
             config.integrator_rtol(),
             verification.message
         );
+        // Another tolerance: `carry` does not hand on the steps the looser one chose.
         config.rtol = Some(rtol);
-        carry.forget_steps();
         let before = verification.max_violation;
         let (s, r) = run_step((program, library), &config, &last_step, &mut carry, log)?;
         iterations += r.iterations;

@@ -155,11 +155,6 @@ impl Carry {
             &result.bound_multipliers,
         );
     }
-
-    /// The next step chooses its own integrator steps (a different tolerance).
-    pub fn forget_steps(&mut self) {
-        self.steps = None;
-    }
 }
 
 /// Overwrites `x` (a point of `plan`) with the values `from` has for the same labels; copies

@@ -347,8 +347,11 @@ impl Shooting {
         }
         if self.frozen.is_some() {
             if self.step_error_at != x {
-                let mut g = vec![0.0; self.plan.rows.len()];
-                self.evaluate(x, &mut g, None, &mut Sink::Discard, false)?;
+                // The row values are not needed: the buffer `eval_derivatives` uses serves.
+                let mut g = std::mem::take(&mut self.derivative_rows);
+                let result = self.evaluate(x, &mut g, None, &mut Sink::Discard, false);
+                self.derivative_rows = g;
+                result?;
             }
             if self.step_error <= STALE_STEP_ERROR {
                 return Ok(false);
