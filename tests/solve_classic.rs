@@ -3,10 +3,8 @@
 //! verification by re-integration and the optimum against its published value.
 //!
 //! Published values and their sources are in each mission's header comment; the tolerances
-//! are those of issue 6. Goddard ends `Acceptable`, not `Converged`: its thrust has a
-//! singular arc, on which the quasi-Newton Hessian of the flat directions converges only
-//! linearly (docs/solver.md, "Classic missions"); its objective is still within 1e-5 of the
-//! published one, more than ten times inside its tolerance.
+//! are those of issue 6, Goddard's of issue 21 (1e-5; the CasADi multiple-shooting peer on
+//! the same grid gives 1.012837).
 
 use ocp::sqp::SqpStatus;
 use ocp::MissionOutcome;
@@ -82,11 +80,21 @@ fn brachistochrone_exact_hessian_converges_superlinearly() {
 
 #[test]
 fn goddard() {
-    check(
-        "models/classic/goddard.ocp",
-        &[SqpStatus::Converged, SqpStatus::Acceptable],
-        1.01283,
-        1e-4,
+    check("models/classic/goddard.ocp", CONVERGED, 1.01283, 1e-5);
+}
+
+/// Newton's rate on Goddard's exact Hessian, which is negative along the thrust where it
+/// sits on a bound (full thrust, coast): the held bounds take it into the augmentation
+/// (src/sqp/augment.rs), 6 iterations; with the inertia correction's delta instead the solve
+/// crept for 58 and ended `acceptable`.
+#[test]
+fn goddard_exact_hessian_converges_superlinearly() {
+    let outcome = solve("models/classic/goddard.ocp");
+    assert_eq!(outcome.result.status, SqpStatus::Converged);
+    assert!(
+        outcome.iterations <= 12,
+        "{} SQP iterations (inertia correction: 58)",
+        outcome.iterations
     );
 }
 

@@ -155,14 +155,16 @@ impl Augmentation {
         (&self.col_ptr, &self.row_idx)
     }
 
-    /// P = B + rho sum_r a_r a_r' + delta I in the augmented pattern, from the block values
-    /// `block_upper` (the layout's block order) and A's values.
+    /// P = B + rho (sum_r a_r a_r' + sum_{j held} e_j e_j') + delta I in the augmented
+    /// pattern, from the block values `block_upper` (the layout's block order) and A's values;
+    /// `held` are the variables whose bound the QP is expected to hold (`choose`).
     pub fn fill(
         &self,
         block_upper: &[f64],
         a_values: &[f64],
         rho: f64,
         delta: f64,
+        held: &[(usize, f64)],
         out: &mut Vec<f64>,
     ) {
         out.clear();
@@ -173,6 +175,9 @@ impl Augmentation {
         if rho > 0.0 {
             for pair in &self.pairs {
                 out[pair.pos] += rho * a_values[pair.a] * a_values[pair.b];
+            }
+            for &(j, _) in held {
+                out[self.diag_pos[j]] += rho;
             }
         }
         if delta > 0.0 {
@@ -202,32 +207,59 @@ impl Augmentation {
         Llt::try_new_with_symbolic(symbolic.clone(), matrix, Side::Upper).is_ok()
     }
 
-    /// P's values for this iteration in `out` and the (rho, delta) they use: the smallest
-    /// candidate rho for which B + rho A_E'A_E + delta0 I is positive definite, with
+    /// P's values for this iteration in `out` and what they use: the smallest candidate rho
+    /// for which B + rho A_E'A_E + delta0 I is positive definite, with
     /// delta0 = `min_eigenvalue` * scale (scale: max(1, largest |diagonal entry of B|)); when
-    /// none is, B is not positive on the equality rows' null space and, as IPOPT's inertia
-    /// correction does, delta grows tenfold from a tenth of the last such delta (first 1e-4
-    /// scale) with rho = `DELTA_RHO` scale, up to 1e2 scale. `None` (and `out`
+    /// none is, the same with the held bounds (below); when none is either, B is not
+    /// positive on the equality rows' null space and, as IPOPT's inertia correction does,
+    /// delta grows tenfold from a tenth of the last such delta (first 1e-4 scale) with
+    /// rho = `DELTA_RHO` scale, up to 1e2 scale, without the held bounds. `None` (and `out`
     /// unspecified) when that fails too.
+    ///
+    /// `held`: the bounds the last QP held active, (variable j, step c_j to the bound). The
+    /// QP gets the proximal term rho/2 (d_j - c_j)^2 (rho e_j e_j' in P here, -rho c_j in
+    /// the linear term, `QpData::held`), zero with a zero gradient wherever the QP holds the
+    /// bound again, so it changes neither that QP's step nor its multipliers; and it takes
+    /// the held bounds into Finsler's lemma as equality rows: B then needs to be positive
+    /// only on the null space of the equality rows and the held bounds, the second-order
+    /// condition at a point with those bounds active. Without them a control at a bound
+    /// whose curvature is negative there (Goddard's thrust on its full-thrust and coast arcs:
+    /// the dynamics are linear in it) forced the inertia correction's delta at every
+    /// iteration and cost Newton's rate (58 iterations, `acceptable`, against 6). A QP that
+    /// releases such a bound takes a step of the convexified QP, as every inertia correction
+    /// does; they are tried only where the equality rows alone do not serve, and not with a
+    /// delta, whose step is not Newton's anyway (Delta III needs one: held bounds with rho
+    /// up to 1e6 then only pulled its steps).
     pub fn choose(
         &mut self,
         block_upper: &[f64],
         a_values: &[f64],
         min_eigenvalue: f64,
+        held: &[(usize, f64)],
         out: &mut Vec<f64>,
-    ) -> Option<(f64, f64)> {
+    ) -> Option<Augmented> {
         // The largest diagonal entry of B, read from P's values without the additions.
-        self.fill(block_upper, a_values, 0.0, 0.0, out);
+        self.fill(block_upper, a_values, 0.0, 0.0, &[], out);
         let scale = self
             .diag_pos
             .iter()
             .fold(1.0f64, |m, &p| m.max(out[p].abs()));
         let delta0 = min_eigenvalue * scale;
-        for factor in RHO_FACTORS {
-            let rho = factor * scale;
-            self.fill(block_upper, a_values, rho, delta0, out);
-            if self.positive_definite(out) {
-                return Some((rho, delta0));
+        for (with_held, factors) in [(false, &RHO_FACTORS[..]), (true, &RHO_FACTORS[1..])] {
+            if with_held && held.is_empty() {
+                break;
+            }
+            let bounds = if with_held { held } else { &[] };
+            for &factor in factors {
+                let rho = factor * scale;
+                self.fill(block_upper, a_values, rho, delta0, bounds, out);
+                if self.positive_definite(out) {
+                    return Some(Augmented {
+                        rho,
+                        delta: delta0,
+                        with_held,
+                    });
+                }
             }
         }
         let rho = DELTA_RHO * scale;
@@ -238,15 +270,28 @@ impl Augmentation {
         };
         while relative <= LARGEST_DELTA {
             let delta = relative * scale;
-            self.fill(block_upper, a_values, rho, delta, out);
+            self.fill(block_upper, a_values, rho, delta, &[], out);
             if self.positive_definite(out) {
                 self.last_delta = relative;
-                return Some((rho, delta));
+                return Some(Augmented {
+                    rho,
+                    delta,
+                    with_held: false,
+                });
             }
             relative *= 10.0;
         }
         None
     }
+}
+
+/// What `Augmentation::choose` put into P.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Augmented {
+    pub rho: f64,
+    pub delta: f64,
+    /// Whether the held bounds take rho too (else the QP must not get their proximal term).
+    pub with_held: bool,
 }
 
 /// The CSC column pointers and row indices of a pattern given as one list of row indices per
@@ -293,9 +338,10 @@ mod tests {
         let block = [1.0, 2.0, 1.0];
         let a_values = layout.a_values(&jac);
         let mut p = Vec::new();
-        let (rho, _) = aug
-            .choose(&block, &a_values, 1e-8, &mut p)
-            .expect("positive on the row");
+        let rho = aug
+            .choose(&block, &a_values, 1e-8, &[], &mut p)
+            .expect("positive on the row")
+            .rho;
         assert!(rho > 0.0, "H itself is indefinite");
         let data = QpData {
             x: &[0.0, 0.0],
@@ -305,6 +351,7 @@ mod tests {
             hessian_upper: &p,
             slack_weight: 0.0,
             augmentation: rho,
+            held: &[],
         };
         let options = QpOptions {
             max_iterations: 200,
@@ -327,6 +374,65 @@ mod tests {
     }
 
     #[test]
+    fn a_held_bound_makes_negative_curvature_along_it_exact() {
+        // B = diag(1, -1, 1) in (u, v, w), grad = (1, 1, 0), row w = 0, bound v >= 0 with
+        // v = 0 and held by the last QP. On the row's null space B is indefinite (v), so no
+        // rho serves without the bound; with it, B + rho e_v e_v' is positive. The QP's
+        // solution at the held bound is the exact one: u = -1, v = w = 0, and stationarity
+        // of B gives the bound's multiplier nu_v = -1 (lower side), with no delta added.
+        let pattern = CscPattern::from_triplets(1, 3, &[(0, 2)]);
+        let jac = [1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY, 0.0, f64::NEG_INFINITY],
+            x_upper: &[f64::INFINITY; 3],
+            g_lower: &[0.0],
+            g_upper: &[0.0],
+        };
+        let blocks = [0..1, 1..2, 2..3];
+        let mut layout = QpLayout::new(&pattern, &bounds, &blocks, false);
+        let mut aug = Augmentation::new(&layout).expect("one equality row");
+        let (cp, ri) = aug.pattern();
+        layout.set_p_pattern(cp.to_vec(), ri.to_vec());
+        let block = [1.0, -1.0, 1.0];
+        let a_values = layout.a_values(&jac);
+        let mut p = Vec::new();
+        assert!(
+            aug.choose(&block, &a_values, 1e-8, &[], &mut p)
+                .is_some_and(|c| c.delta > 1e-6),
+            "without the held bound only a delta serves"
+        );
+        let held = [(1, 0.0)];
+        let chosen = aug
+            .choose(&block, &a_values, 1e-8, &held, &mut p)
+            .expect("positive with the held bound");
+        assert!(chosen.with_held && chosen.rho > 0.0, "{chosen:?}");
+        let data = QpData {
+            x: &[0.0, 0.0, 0.0],
+            constraint_constant: &[0.0],
+            jac_values: &jac,
+            gradient: &[1.0, 1.0, 0.0],
+            hessian_upper: &p,
+            slack_weight: 0.0,
+            augmentation: chosen.rho,
+            held: &held,
+        };
+        let options = QpOptions {
+            max_iterations: 200,
+            tolerance: 1e-10,
+            time_limit: f64::INFINITY,
+        };
+        let sol = layout.solve(&data, &bounds, &options);
+        assert_eq!(sol.status, SolverStatus::Solved);
+        assert!((sol.step[0] + 1.0).abs() < 1e-7, "{:?}", sol.step);
+        assert!(
+            sol.step[1].abs() < 1e-7 && sol.step[2].abs() < 1e-7,
+            "{:?}",
+            sol.step
+        );
+        assert!((sol.nu[1] + 1.0).abs() < 1e-7, "{:?}", sol.nu);
+    }
+
+    #[test]
     fn negative_curvature_on_the_null_space_gets_the_inertia_correction() {
         // H = diag(-c, 1), row d1 = 0: on the null space (d0 free) the curvature is -c, which
         // no rho removes; delta must exceed c (scale max(1, c) = c here).
@@ -342,16 +448,18 @@ mod tests {
         let a_values = layout.a_values(&jac);
         let mut p = Vec::new();
         let mut aug = Augmentation::new(&layout).expect("one equality row");
-        let (_, delta) = aug
-            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &mut p)
-            .expect("delta up to 1e2 x scale");
+        let delta = aug
+            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &[], &mut p)
+            .expect("delta up to 1e2 x scale")
+            .delta;
         // Tenfold steps from 1e-4 x 3: delta = 3 leaves d0 singular, 30 is the first that
         // passes.
         assert!((delta - 30.0).abs() < 1e-9, "{delta}");
         // The next iteration starts from a tenth of the last delta (3, singular), then 30.
-        let (_, again) = aug
-            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &mut p)
-            .expect("as before");
+        let again = aug
+            .choose(&[-3.0, 0.0, 1.0], &a_values, 1e-8, &[], &mut p)
+            .expect("as before")
+            .delta;
         assert!((again - 30.0).abs() < 1e-9, "{again}");
     }
 }

@@ -85,6 +85,12 @@ pub struct QpData<'a> {
     /// B + rho A_E'A_E + delta I): the equality rows' multipliers are shifted by
     /// rho a_r'd back to those of B. Zero otherwise.
     pub augmentation: f64,
+    /// The held bounds of an augmented P (`augment.rs`): variable j and its step to the
+    /// bound, c_j. P holds rho on their diagonal and the linear term gets -rho c_j, the
+    /// proximal term rho/2 (d_j - c_j)^2, which is zero with a zero gradient where the
+    /// answer holds the bound: its multiplier is B's, up to the shift rho (d_j - c_j) of an
+    /// answer near the bound rather than on it.
+    pub held: &'a [(usize, f64)],
 }
 
 /// Clarabel's answer, in SQP terms.
@@ -441,6 +447,18 @@ impl QpLayout {
         b
     }
 
+    /// The QP's linear term: the gradient, the held bounds' proximal terms (`QpData::held`),
+    /// the elastic slacks' weight.
+    pub(super) fn linear_term(&self, data: &QpData<'_>) -> Vec<f64> {
+        let mut q = Vec::with_capacity(self.n_vars + self.n_slacks);
+        q.extend_from_slice(data.gradient);
+        for &(j, c) in data.held {
+            q[j] -= data.augmentation * c;
+        }
+        q.resize(self.n_vars + self.n_slacks, data.slack_weight);
+        q
+    }
+
     /// Sets up and solves one QP. Never panics: Clarabel's set-up errors come back as
     /// `NumericalError` with an empty step.
     pub fn solve(
@@ -482,9 +500,7 @@ impl QpLayout {
             self.p_row_idx.clone(),
             data.hessian_upper.to_vec(),
         );
-        let mut q = Vec::with_capacity(n_cols);
-        q.extend_from_slice(data.gradient);
-        q.resize(n_cols, data.slack_weight);
+        let q = self.linear_term(data);
 
         let failed = |status: SolverStatus| QpSolution {
             status,
@@ -615,6 +631,20 @@ impl QpLayout {
                     }
                 }
             }
+            // A held bound the answer holds: the interior point ends near it, not on it, and
+            // rho (d_j - c_j) is B's multiplier less the answer's (the row is +e_j for the
+            // upper side, -e_j for the lower). Where the answer releases it, it has none.
+            let holds = |r: Option<usize>| {
+                r.filter(|&r| answer.active.get(r - self.n_zero_rows) == Some(&true))
+            };
+            for &(j, c) in data.held {
+                let shift = data.augmentation * (x[j] - c);
+                if let Some(r) = holds(self.ub_row[j]) {
+                    z[r] += shift;
+                } else if let Some(r) = holds(self.lb_row[j]) {
+                    z[r] -= shift;
+                }
+            }
         }
         let zr = |r: Option<usize>| r.map_or(0.0, |r| z[r]);
         let lambda = (0..self.n_cons)
@@ -722,6 +752,7 @@ mod tests {
             hessian_upper: &[1.0, 0.0, 1.0],
             slack_weight: 0.0,
             augmentation: 0.0,
+            held: &[],
         };
         solve(&layout, &data, &bounds);
     }
@@ -767,6 +798,7 @@ mod tests {
             hessian_upper: &[1.0],
             slack_weight: 10.0,
             augmentation: 0.0,
+            held: &[],
         };
         let normal = QpLayout::new(&pattern, &bounds, &[0..1], false);
         let sol = normal.solve(&data, &bounds, &options());

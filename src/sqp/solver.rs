@@ -32,6 +32,7 @@ mod steps;
 
 use super::augment::Augmentation;
 use super::hessian::HessianApprox;
+use super::least_norm::Activity;
 use super::log::IterationLog;
 use super::qp::QpBounds;
 use super::result::SqpResult;
@@ -233,6 +234,11 @@ struct Curvature {
     /// The normal QP's P when augmented.
     normal_upper: Vec<f64>,
     rho: f64,
+    /// The variables whose held bound the augmentation covers (`Augmentation::choose`), and
+    /// the activity buffers they are found with.
+    held: Vec<(usize, f64)>,
+    row_activity: Vec<Activity>,
+    var_activity: Vec<Activity>,
     /// Blocks clipped for this iteration's QP.
     clipped: usize,
 }
@@ -245,6 +251,7 @@ impl Curvature {
             &self.normal_upper,
             &self.upper,
             self.rho,
+            &self.held,
         )
     }
 }

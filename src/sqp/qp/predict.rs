@@ -147,13 +147,14 @@ impl QpLayout {
         // answer in MAX_ITERATIONS) and no prediction held.
         let mut settings = clarabel_settings(options, true);
         settings.max_iter = MAX_ITERATIONS;
+        let q = self.linear_term(data);
         let solver = match &mut kept_solver.solver {
             Some(solver) if kept_solver.active == active => {
                 // The same rows as last time: new values in the set-up's structure.
                 solver.update_settings(settings).ok()?;
                 solver.update_P(&data.hessian_upper.to_vec()).ok()?;
                 solver.update_A(&values).ok()?;
-                solver.update_q(&data.gradient.to_vec()).ok()?;
+                solver.update_q(&q).ok()?;
                 solver.update_b(&reduced_b).ok()?;
                 solver
             }
@@ -170,8 +171,7 @@ impl QpLayout {
                 kept_solver.active = active.to_vec();
                 kept_solver.solver = None;
                 kept_solver.set_ups += 1;
-                let solver =
-                    DefaultSolver::new(&p, data.gradient, &a, &reduced_b, &cones, settings).ok()?;
+                let solver = DefaultSolver::new(&p, &q, &a, &reduced_b, &cones, settings).ok()?;
                 kept_solver.solver.insert(solver)
             }
         };
@@ -198,7 +198,7 @@ impl QpLayout {
         // bounds, and a tolerance relative to |b| would accept a row violated by more than
         // the feasibility tolerance. Relative to the gradient in the dual.
         let primal_tol = options.tolerance;
-        let dual_tol = options.tolerance * inf_norm(data.gradient).max(1.0);
+        let dual_tol = options.tolerance * inf_norm(&q).max(1.0);
         let most_negative = (self.n_zero_rows..self.n_rows)
             .filter_map(|r| kept_as[r].map(|k| sol.z[k]))
             .fold(0.0f64, f64::min);
@@ -361,6 +361,7 @@ mod tests {
             hessian_upper: &[1e-3, 0.0, 1e-3, 0.0, 0.0, 1.0],
             slack_weight: 0.0,
             augmentation: 0.0,
+            held: &[],
         };
         // NonnegativeCone rows: d0's upper and lower bound, then d1's.
         let at_the_upper_bounds = |sol: &super::QpSolution| {
@@ -413,6 +414,7 @@ mod tests {
             hessian_upper: &[0.0, 0.0, 0.0],
             slack_weight: 0.0,
             augmentation: 0.0,
+            held: &[],
         };
         assert!(layout
             .solve_predicted(&data, &bounds, &options(), &[], &mut KeptSolver::default())

@@ -127,6 +127,7 @@ pub(super) fn line_search(
                 hessian_upper: hessian.normal,
                 slack_weight: 0.0,
                 augmentation: hessian.rho,
+                held: hessian.held,
             };
             let soc = qps.solve(false, &data, bounds, time_left);
             if usable(soc.status) {

@@ -211,6 +211,8 @@ pub(super) struct QpHessian<'a> {
     pub elastic: &'a [f64],
     /// rho of the normal QP's augmentation (0 when it is not augmented).
     pub rho: f64,
+    /// The variables whose held bound the augmentation covers (`QpData::held`).
+    pub held: &'a [(usize, f64)],
 }
 
 impl<'a> QpHessian<'a> {
@@ -221,6 +223,7 @@ impl<'a> QpHessian<'a> {
         augmented_upper: &'a [f64],
         clipped_upper: &'a [f64],
         rho: f64,
+        held: &'a [(usize, f64)],
     ) -> QpHessian<'a> {
         QpHessian {
             normal: if augmented {
@@ -230,6 +233,7 @@ impl<'a> QpHessian<'a> {
             },
             elastic: clipped_upper,
             rho,
+            held,
         }
     }
 
@@ -247,6 +251,7 @@ impl<'a> QpHessian<'a> {
             hessian_upper: self.normal,
             slack_weight: 0.0,
             augmentation: self.rho,
+            held: self.held,
         }
     }
 }
@@ -281,6 +286,7 @@ pub(super) fn feasibility_qp(
         hessian_upper: &identity,
         slack_weight: 1.0,
         augmentation: 0.0,
+        held: &[],
     };
     qps.solve(true, &data, bounds, time_left)
 }

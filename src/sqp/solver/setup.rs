@@ -432,6 +432,9 @@ fn curvature(
         raw_upper: Vec::new(),
         normal_upper: Vec::with_capacity(qps.normal.p_nnz()),
         rho: 0.0,
+        held: Vec::new(),
+        row_activity: Vec::new(),
+        var_activity: Vec::new(),
         clipped: 0,
     }
 }

@@ -95,6 +95,7 @@ pub(super) fn compute_step(
             slack_weight: *elastic_weight,
             hessian_upper: hessian.elastic,
             augmentation: 0.0,
+            held: &[],
             ..data
         };
         let sol = qps.solve(true, &data, bounds, time_left);

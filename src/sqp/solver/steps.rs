@@ -8,13 +8,13 @@
 //! `Solver::recover` (`recover.rs`), never decided here.
 
 use super::line_search::{line_search, Accepted};
-use super::qps::{qp_tolerance, status_name};
+use super::qps::{qp_tolerance, status_name, Qps};
 use super::recover::{diverging, Trouble};
 use super::second_order::{self, Verdict};
 use super::state::{LastIteration, State};
 use super::step::{compute_step, Step, StepOutcome};
 use super::{inf_norm, Flow, Pass, Solver};
-use crate::sqp::least_norm::Projection;
+use crate::sqp::least_norm::{Activity, Projection};
 use crate::sqp::log::LogRow;
 use crate::sqp::merit::{merit, row_violations, update_weights};
 use crate::sqp::status::SqpStatus;
@@ -242,18 +242,43 @@ impl Solver<'_> {
             h.approx.raw_upper_values(&mut h.raw_upper);
             let a_values = self.qps.normal.a_values(&self.state.jac);
             let min_eigenvalue = self.settings.hessian_min_eigenvalue;
-            match aug.choose(&h.raw_upper, &a_values, min_eigenvalue, &mut h.normal_upper) {
-                Some((r, delta)) => {
-                    h.rho = r;
+            held_bounds(
+                &self.qps,
+                &self.state.x,
+                &self.bounds.x_lower,
+                &self.bounds.x_upper,
+                (&mut h.row_activity, &mut h.var_activity),
+                &mut h.held,
+            );
+            match aug.choose(
+                &h.raw_upper,
+                &a_values,
+                min_eigenvalue,
+                &h.held,
+                &mut h.normal_upper,
+            ) {
+                Some(chosen) => {
+                    h.rho = chosen.rho;
                     h.clipped = 0;
+                    if !chosen.with_held {
+                        h.held.clear();
+                    }
                     if self.log.level >= 2 {
                         self.log.detail(&format!(
-                            "exact Hessian augmented with rho {r:.1e}, delta {delta:.1e}"
+                            "exact Hessian augmented with rho {:.1e}, delta {:.1e}{}",
+                            chosen.rho,
+                            chosen.delta,
+                            if chosen.with_held {
+                                format!(" ({} held bounds)", h.held.len())
+                            } else {
+                                String::new()
+                            }
                         ));
                     }
                 }
                 None => {
-                    aug.fill(&h.upper, &a_values, 0.0, 0.0, &mut h.normal_upper);
+                    h.held.clear();
+                    aug.fill(&h.upper, &a_values, 0.0, 0.0, &[], &mut h.normal_upper);
                     if self.log.level >= 2 {
                         self.log.detail("exact Hessian not positive on the equality rows' null space: blocks clipped");
                     }
@@ -527,4 +552,38 @@ impl Solver<'_> {
         }
         Ok(self.hessian.approx.update(s, &y))
     }
+}
+
+/// How near a bound the last QP held a variable must be (relative to the bound's size) for
+/// the augmentation to hold it: a variable the line search left short of it is not pulled
+/// there with the weight rho (up to 1e6 times the Hessian's scale), which took Delta III
+/// and ascent2d to QP failures.
+const HELD_DISTANCE: f64 = 1e-8;
+
+/// The bounds the last normal QP answer held active and on which the variable sits, as
+/// (variable, step to the bound) in `held` (`Augmentation::choose`, `QpData::held`). The buffers `rows` and `vars` take the
+/// answer's activities.
+fn held_bounds(
+    qps: &Qps,
+    x: &[f64],
+    x_lower: &[f64],
+    x_upper: &[f64],
+    (rows, vars): (&mut Vec<Activity>, &mut Vec<Activity>),
+    held: &mut Vec<(usize, f64)>,
+) {
+    held.clear();
+    let active = &qps.prediction.active;
+    if active.len() != qps.normal.n_rows - qps.normal.n_zero_rows {
+        return;
+    }
+    qps.normal.activities(active, rows, vars);
+    let on = |v: f64, b: f64| (v - b).abs() <= HELD_DISTANCE * b.abs().max(1.0);
+    held.extend((0..x.len()).filter_map(|j| {
+        let bound = match vars[j] {
+            Activity::Lower => x_lower[j],
+            Activity::Upper => x_upper[j],
+            Activity::Equality | Activity::Inactive => return None,
+        };
+        on(x[j], bound).then_some((j, bound - x[j]))
+    }));
 }
