@@ -76,6 +76,21 @@ pub struct RowLabel {
     pub unit: String,
 }
 
+impl RowLabel {
+    /// Where it is, for a log line: `phase boost node 3 continuity of m`, or the name alone.
+    pub fn place(&self) -> String {
+        let mut s = String::new();
+        if !self.phase.is_empty() {
+            s.push_str(&format!("phase {} ", self.phase));
+        }
+        if let Some(n) = self.node {
+            s.push_str(&format!("node {n} "));
+        }
+        s.push_str(&self.name);
+        s
+    }
+}
+
 /// Why an evaluation failed (the one error value of every evaluating stage, `diag::EvalError`).
 pub use crate::diag::EvalError;
 

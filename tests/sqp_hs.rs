@@ -252,3 +252,20 @@ fn hs071_warm_start_from_its_solution_converges_at_once() {
     check_solution(&problem, &again, &log);
     assert!(again.iterations <= 1, "{log}");
 }
+
+/// A solve stopped before it converged names the variable where stationarity misses most
+/// (its label: `x[j]` for a problem without labels), and a converged one does not.
+#[test]
+fn an_unconverged_solve_names_its_largest_stationarity_residual() {
+    let mut problem = hs::hs071();
+    let stopped = SqpSettings {
+        max_iterations: 2,
+        ..SqpSettings::default()
+    };
+    let (result, log) = solve_problem(&mut problem, &stopped);
+    assert_eq!(result.status, SqpStatus::IterationLimit, "{log}");
+    assert!(log.contains("stationarity is largest at x["), "{log}");
+    let (result, log) = solve_problem(&mut problem, &SqpSettings::default());
+    assert_eq!(result.status, SqpStatus::Converged, "{log}");
+    assert!(!log.contains("stationarity is largest"), "{log}");
+}

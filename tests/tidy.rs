@@ -375,7 +375,8 @@ fn text_files() -> Vec<PathBuf> {
         for entry in entries.flatten() {
             let path = entry.path();
             let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            if name.starts_with('.') || name == "target" || name == "results" {
+            // The peer bench's virtual environment and logs are git-ignored, not shipped.
+            if name.starts_with('.') || ["target", "results", "venv", "logs"].contains(&name) {
                 continue;
             }
             if path.is_dir() {

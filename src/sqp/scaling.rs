@@ -12,7 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::settings::SqpSettings;
-use crate::nlp::{CscPattern, EvalError, Nlp};
+use crate::nlp::{CscPattern, EvalError, Nlp, RowLabel};
 use std::time::Instant;
 
 /// Scale factors: x = var_scale * x~, f~ = obj_scale * f, g~ = con_scale * g.
@@ -131,6 +131,11 @@ fn first_non_finite(values: &[f64]) -> Option<usize> {
 }
 
 impl<'a> ScaledNlp<'a> {
+    /// The NLP's label of variable `j` (for the log's closing notes).
+    pub fn var_label(&self, j: usize) -> RowLabel {
+        self.nlp.var_labels().swap_remove(j)
+    }
+
     pub fn new(nlp: &'a mut dyn Nlp, pattern: CscPattern, scaling: Scaling) -> ScaledNlp<'a> {
         let n = pattern.n_cols;
         let m = pattern.n_rows;

@@ -178,6 +178,11 @@ pub struct KktWork {
 }
 
 impl KktWork {
+    /// The Lagrangian gradient (scaled) of the last measured point, one per variable.
+    pub fn residual(&self) -> &[f64] {
+        &self.residual
+    }
+
     pub fn new(n_vars: usize, n_cons: usize) -> KktWork {
         KktWork {
             residual: vec![0.0; n_vars],

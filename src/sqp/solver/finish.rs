@@ -47,8 +47,34 @@ impl Solver<'_> {
                 settings.feasibility_tolerance,
                 settings.complementarity_tolerance
             ));
+            if status != SqpStatus::Converged && a.stationarity > settings.tolerance {
+                self.log_largest_residual();
+            }
         }
         self.result(status, &measures)
+    }
+
+    /// Where a point that did not converge misses stationarity most: the variable with the
+    /// largest Lagrangian-gradient component (after `measure`), so a user sees whether it is
+    /// one variable (a flat direction, a badly scaled one) or the whole trajectory.
+    fn log_largest_residual(&mut self) {
+        let residual = self.work.kkt.residual();
+        let Some((j, r)) = residual
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        else {
+            return;
+        };
+        let (j, r) = (j, *r);
+        let large = residual.iter().filter(|v| v.abs() > 0.1 * r.abs()).count();
+        let label = self.problem.var_label(j);
+        self.log.note(&format!(
+            "stationarity is largest at {} (scaled residual {r:.1e}; {large} of {} variables \
+             within a tenth of it)",
+            label.place(),
+            residual.len()
+        ));
     }
 
     /// Final correction: a converged (or acceptable) point that is not exactly feasible gets
