@@ -41,6 +41,9 @@ const DELTA_RHO: f64 = 1e2;
 /// Multiples of the largest diagonal entry tried as rho, in order.
 const RHO_FACTORS: [f64; 6] = [0.0, 1e-2, 1.0, 1e2, 1e4, 1e6];
 
+/// Which one-sided rows join the augmented pattern (by their entries: column, A index).
+type RowFilter = dyn Fn(&[(usize, usize)]) -> bool;
+
 /// One product a_k a_l of two entries (indices into A's values) of one equality row, added
 /// to the P value at `pos`.
 #[derive(Clone, Copy, Debug)]
@@ -52,6 +55,7 @@ struct Pair {
 
 pub struct Augmentation {
     n: usize,
+    n_zero_rows: usize,
     /// The augmented upper-triangle pattern (CSC, rows sorted, diagonal present).
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
@@ -59,6 +63,13 @@ pub struct Augmentation {
     block_pos: Vec<usize>,
     diag_pos: Vec<usize>,
     pairs: Vec<Pair>,
+    /// The pairs of every NonnegativeCone row that may be held (`choose`), in row order:
+    /// row r's are `held_pairs[held_ptr[r - n_zero_rows]..held_ptr[r - n_zero_rows + 1]]`;
+    /// a row whose pairs would have grown the pattern beyond `MAX_GROWTH` has none and is
+    /// not held (`holdable`).
+    held_pairs: Vec<Pair>,
+    held_ptr: Vec<usize>,
+    holdable: Vec<bool>,
     symbolic: Option<SymbolicLlt<usize>>,
     /// The last inertia-correction delta relative to the scale (0: none yet).
     last_delta: f64,
@@ -67,7 +78,9 @@ pub struct Augmentation {
 impl Augmentation {
     /// The augmented pattern of `layout`'s P (its step columns); `None` when the layout has
     /// no equality row, slack columns, or equality rows so dense that the pattern would grow
-    /// beyond `MAX_GROWTH` times the blocks' pattern.
+    /// beyond `MAX_GROWTH` times the blocks' pattern. The one-sided rows' couplings join the
+    /// pattern where that keeps it within `MAX_GROWTH` (all of them, else the single-entry
+    /// rows: the variable bounds, on the diagonal).
     pub fn new(layout: &QpLayout) -> Option<Augmentation> {
         let n = layout.n_vars;
         if layout.n_zero_rows == 0 || layout.n_slacks > 0 {
@@ -75,8 +88,8 @@ impl Augmentation {
         }
         let (a_col_ptr, a_row_idx) = layout.a_pattern();
         let (p_col_ptr, p_row_idx) = layout.p_pattern();
-        // Entries of every equality row: (column, index into A's values).
-        let mut rows: Vec<Vec<(usize, usize)>> = vec![Vec::new(); layout.n_zero_rows];
+        // Entries of every row: (column, index into A's values).
+        let mut rows: Vec<Vec<(usize, usize)>> = vec![Vec::new(); layout.n_rows];
         for j in 0..n {
             for (k, &r) in a_row_idx
                 .iter()
@@ -84,29 +97,38 @@ impl Augmentation {
                 .take(a_col_ptr[j + 1])
                 .skip(a_col_ptr[j])
             {
-                if r < layout.n_zero_rows {
-                    rows[r].push((j, k));
-                }
+                rows[r].push((j, k));
             }
         }
-        // Union of the block pattern, the diagonal and the rows' pairs, per column.
-        let mut columns: Vec<Vec<usize>> = (0..n)
-            .map(|j| {
-                let mut c = p_row_idx[p_col_ptr[j]..p_col_ptr[j + 1]].to_vec();
-                c.push(j);
-                c
-            })
-            .collect();
-        for row in &rows {
-            for (x, &(cj, _)) in row.iter().enumerate() {
-                for &(ci, _) in &row[..=x] {
-                    let (i, j) = if ci <= cj { (ci, cj) } else { (cj, ci) };
-                    columns[j].push(i);
+        let (equality, one_sided) = rows.split_at(layout.n_zero_rows);
+        let union = |with: &RowFilter| {
+            let mut columns: Vec<Vec<usize>> = (0..n)
+                .map(|j| {
+                    let mut c = p_row_idx[p_col_ptr[j]..p_col_ptr[j + 1]].to_vec();
+                    c.push(j);
+                    c
+                })
+                .collect();
+            for row in equality.iter().chain(one_sided.iter().filter(|r| with(r))) {
+                for (x, &(cj, _)) in row.iter().enumerate() {
+                    for &(ci, _) in &row[..=x] {
+                        let (i, j) = if ci <= cj { (ci, cj) } else { (cj, ci) };
+                        columns[j].push(i);
+                    }
                 }
             }
+            compress_columns(&mut columns)
+        };
+        let limit = MAX_GROWTH * (p_row_idx.len() + n);
+        let all = |_: &[(usize, usize)]| true;
+        let single = |r: &[(usize, usize)]| r.len() == 1;
+        let (mut col_ptr, mut row_idx) = union(&all);
+        let mut holdable: Vec<bool> = vec![true; one_sided.len()];
+        if row_idx.len() > limit {
+            (col_ptr, row_idx) = union(&single);
+            holdable = one_sided.iter().map(|r| single(r)).collect();
         }
-        let (col_ptr, row_idx) = compress_columns(&mut columns);
-        if row_idx.len() > MAX_GROWTH * (p_row_idx.len() + n) {
+        if row_idx.len() > limit {
             return None;
         }
         let position = |i: usize, j: usize| -> usize {
@@ -121,33 +143,55 @@ impl Augmentation {
             }
         }
         let diag_pos = (0..n).map(|j| position(j, j)).collect();
-        let mut pairs = Vec::new();
-        for row in &rows {
+        // Off-diagonal pairs appear once for the symmetric pair (i, j), (j, i): the upper
+        // triangle holds their single value.
+        let pairs_of = |row: &[(usize, usize)], out: &mut Vec<Pair>| {
             for (x, &(cj, kj)) in row.iter().enumerate() {
                 for &(ci, ki) in &row[..=x] {
                     let (i, j) = if ci <= cj { (ci, cj) } else { (cj, ci) };
-                    // Off-diagonal pairs appear once here for the symmetric pair (i, j),
-                    // (j, i): the upper triangle holds their single value.
-                    pairs.push(Pair {
+                    out.push(Pair {
                         pos: position(i, j),
                         a: ki,
                         b: kj,
                     });
                 }
             }
+        };
+        let mut pairs = Vec::new();
+        for row in equality {
+            pairs_of(row, &mut pairs);
+        }
+        let mut held_pairs = Vec::new();
+        let mut held_ptr = Vec::with_capacity(one_sided.len() + 1);
+        held_ptr.push(0);
+        for (row, &h) in one_sided.iter().zip(&holdable) {
+            if h {
+                pairs_of(row, &mut held_pairs);
+            }
+            held_ptr.push(held_pairs.len());
         }
         let symbolic = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
         let symbolic = SymbolicLlt::try_new(symbolic, Side::Upper).ok();
         Some(Augmentation {
             n,
+            n_zero_rows: layout.n_zero_rows,
             col_ptr,
             row_idx,
             block_pos,
             diag_pos,
             pairs,
+            held_pairs,
+            held_ptr,
+            holdable,
             symbolic,
             last_delta: 0.0,
         })
+    }
+
+    /// Keeps in `held` ((NonnegativeCone row, right-hand side), `QpLayout::held_rows`) the
+    /// rows whose couplings P's pattern has.
+    pub fn retain_holdable(&self, held: &mut Vec<(usize, f64)>) {
+        held.retain(|&(r, _)| self.holdable.get(r - self.n_zero_rows) == Some(&true));
     }
 
     /// The augmented upper-triangle pattern (column pointers, row indices).
@@ -155,9 +199,10 @@ impl Augmentation {
         (&self.col_ptr, &self.row_idx)
     }
 
-    /// P = B + rho (sum_r a_r a_r' + sum_{j held} e_j e_j') + delta I in the augmented
-    /// pattern, from the block values `block_upper` (the layout's block order) and A's values;
-    /// `held` are the variables whose bound the QP is expected to hold (`choose`).
+    /// P = B + rho (sum_{r equality or held} a_r a_r') + delta I in the augmented pattern,
+    /// from the block values `block_upper` (the layout's block order) and A's values; `held`
+    /// are the one-sided rows (NonnegativeCone row, right-hand side) the QP is expected to
+    /// hold (`choose`).
     pub fn fill(
         &self,
         block_upper: &[f64],
@@ -176,8 +221,11 @@ impl Augmentation {
             for pair in &self.pairs {
                 out[pair.pos] += rho * a_values[pair.a] * a_values[pair.b];
             }
-            for &(j, _) in held {
-                out[self.diag_pos[j]] += rho;
+            for &(r, _) in held {
+                let row = r - self.n_zero_rows;
+                for pair in &self.held_pairs[self.held_ptr[row]..self.held_ptr[row + 1]] {
+                    out[pair.pos] += rho * a_values[pair.a] * a_values[pair.b];
+                }
             }
         }
         if delta > 0.0 {
@@ -210,19 +258,23 @@ impl Augmentation {
     /// P's values for this iteration in `out` and what they use: the smallest candidate rho
     /// for which B + rho A_E'A_E + delta0 I is positive definite, with
     /// delta0 = `min_eigenvalue` * scale (scale: max(1, largest |diagonal entry of B|)); when
-    /// none is, the same with the held bounds (below); when none is either, B is not
+    /// none is, the same with the held rows (below); when none is either, B is not
     /// positive on the equality rows' null space and, as IPOPT's inertia correction does,
     /// delta grows tenfold from a tenth of the last such delta (first 1e-4 scale) with
-    /// rho = `DELTA_RHO` scale, up to 1e2 scale, without the held bounds. `None` (and `out`
+    /// rho = `DELTA_RHO` scale, up to 1e2 scale, without the held rows. `None` (and `out`
     /// unspecified) when that fails too.
     ///
-    /// `held`: the bounds the last QP held active, (variable j, step c_j to the bound). The
-    /// QP gets the proximal term rho/2 (d_j - c_j)^2 (rho e_j e_j' in P here, -rho c_j in
-    /// the linear term, `QpData::held`), zero with a zero gradient wherever the QP holds the
-    /// bound again, so it changes neither that QP's step nor its multipliers; and it takes
-    /// the held bounds into Finsler's lemma as equality rows: B then needs to be positive
-    /// only on the null space of the equality rows and the held bounds, the second-order
-    /// condition at a point with those bounds active. Without them a control at a bound
+    /// `held`: the one-sided rows and variable bounds the last QP held active and whose
+    /// bound the point sits on, (row r, right-hand side b_r). The QP gets the proximal term
+    /// rho/2 (a_r'd - b_r)^2 (rho a_r a_r' in P here, -rho b_r a_r in the linear term,
+    /// `QpData::held`), zero with a zero gradient wherever the QP holds the row again, so it
+    /// changes neither that QP's step nor its multipliers; and it takes the held rows into
+    /// Finsler's lemma as equality rows: B then needs to be positive only on the null space
+    /// of the equality rows and the held rows, the second-order condition at a point with
+    /// those rows active. The Ariane missions need the rows too (a path constraint on its
+    /// bound: the heat flux, the azimuth): with bounds alone case 1 took the inertia
+    /// correction at every iteration, crept linearly and ended in a line-search failure;
+    /// with the rows it converges in 9 + 0 + 3 iterations. Without them a control at a bound
     /// whose curvature is negative there (Goddard's thrust on its full-thrust and coast arcs:
     /// the dynamics are linear in it) forced the inertia correction's delta at every
     /// iteration and cost Newton's rate (58 iterations, `acceptable`, against 6). A QP that
@@ -290,7 +342,7 @@ impl Augmentation {
 pub struct Augmented {
     pub rho: f64,
     pub delta: f64,
-    /// Whether the held bounds take rho too (else the QP must not get their proximal term).
+    /// Whether the held rows take rho too (else the QP must not get their proximal term).
     pub with_held: bool,
 }
 
@@ -401,7 +453,12 @@ mod tests {
                 .is_some_and(|c| c.delta > 1e-6),
             "without the held bound only a delta serves"
         );
-        let held = [(1, 0.0)];
+        // The one NonnegativeCone row (v's lower bound, Clarabel row 1) active and on it.
+        let mut held = Vec::new();
+        layout.held_rows(&[true], &[0.0; 3], &[0.0], &bounds, 1e-8, &mut held);
+        assert_eq!(held, vec![(1, 0.0)]);
+        aug.retain_holdable(&mut held);
+        assert_eq!(held.len(), 1, "a bound's single entry is always holdable");
         let chosen = aug
             .choose(&block, &a_values, 1e-8, &held, &mut p)
             .expect("positive with the held bound");
@@ -430,6 +487,64 @@ mod tests {
             sol.step
         );
         assert!((sol.nu[1] + 1.0).abs() < 1e-7, "{:?}", sol.nu);
+    }
+
+    #[test]
+    fn a_held_constraint_row_makes_negative_curvature_along_it_exact() {
+        // B = diag(1, -1, 1) in (u, v, w), grad = (1, 1, 0), rows w = 0 and v + w >= 0, the
+        // second active in the last QP and on its bound at x = 0. Only the held row makes B
+        // positive on the rows' null space (u alone). The exact QP step is u = -1, v = w = 0;
+        // stationarity of B: v: 1 + lambda_1 = 0, w: lambda_0 + lambda_1 = 0, so
+        // lambda = (1, -1) (the lower side's multiplier is negative).
+        let pattern = CscPattern::from_triplets(2, 3, &[(0, 2), (1, 1), (1, 2)]);
+        let jac = [1.0, 1.0, 1.0];
+        let bounds = QpBounds {
+            x_lower: &[f64::NEG_INFINITY; 3],
+            x_upper: &[f64::INFINITY; 3],
+            g_lower: &[0.0, 0.0],
+            g_upper: &[0.0, f64::INFINITY],
+        };
+        let blocks = [0..1, 1..2, 2..3];
+        let mut layout = QpLayout::new(&pattern, &bounds, &blocks, false);
+        let mut aug = Augmentation::new(&layout).expect("one equality row");
+        let (cp, ri) = aug.pattern();
+        layout.set_p_pattern(cp.to_vec(), ri.to_vec());
+        let block = [1.0, -1.0, 1.0];
+        let a_values = layout.a_values(&jac);
+        let mut held = Vec::new();
+        layout.held_rows(&[true], &[0.0; 3], &[0.0, 0.0], &bounds, 1e-8, &mut held);
+        aug.retain_holdable(&mut held);
+        assert_eq!(held, vec![(1, 0.0)]);
+        let mut p = Vec::new();
+        let chosen = aug
+            .choose(&block, &a_values, 1e-8, &held, &mut p)
+            .expect("positive with the held row");
+        assert!(chosen.with_held && chosen.delta < 1e-6, "{chosen:?}");
+        let data = QpData {
+            x: &[0.0; 3],
+            constraint_constant: &[0.0, 0.0],
+            jac_values: &jac,
+            gradient: &[1.0, 1.0, 0.0],
+            hessian_upper: &p,
+            slack_weight: 0.0,
+            augmentation: chosen.rho,
+            held: &held,
+        };
+        let options = QpOptions {
+            max_iterations: 200,
+            tolerance: 1e-10,
+            time_limit: f64::INFINITY,
+        };
+        let sol = layout.solve(&data, &bounds, &options);
+        assert_eq!(sol.status, SolverStatus::Solved);
+        assert!((sol.step[0] + 1.0).abs() < 1e-7, "{:?}", sol.step);
+        assert!(
+            sol.step[1].abs() < 1e-7 && sol.step[2].abs() < 1e-7,
+            "{:?}",
+            sol.step
+        );
+        assert!((sol.lambda[0] - 1.0).abs() < 1e-6, "{:?}", sol.lambda);
+        assert!((sol.lambda[1] + 1.0).abs() < 1e-6, "{:?}", sol.lambda);
     }
 
     #[test]

@@ -85,11 +85,12 @@ pub struct QpData<'a> {
     /// B + rho A_E'A_E + delta I): the equality rows' multipliers are shifted by
     /// rho a_r'd back to those of B. Zero otherwise.
     pub augmentation: f64,
-    /// The held bounds of an augmented P (`augment.rs`): variable j and its step to the
-    /// bound, c_j. P holds rho on their diagonal and the linear term gets -rho c_j, the
-    /// proximal term rho/2 (d_j - c_j)^2, which is zero with a zero gradient where the
-    /// answer holds the bound: its multiplier is B's, up to the shift rho (d_j - c_j) of an
-    /// answer near the bound rather than on it.
+    /// The held rows of an augmented P (`augment.rs`): NonnegativeCone row r (a one-sided
+    /// constraint row or a variable bound) and its right-hand side b_r. P holds
+    /// rho a_r a_r' and the linear term -rho b_r a_r, the proximal term
+    /// rho/2 (a_r'd - b_r)^2, which is zero with a zero gradient where the answer holds the
+    /// row: its multiplier is B's, up to the shift rho (a_r'd - b_r) of an answer near the
+    /// row's bound rather than on it.
     pub held: &'a [(usize, f64)],
 }
 
@@ -447,16 +448,71 @@ impl QpLayout {
         b
     }
 
-    /// The QP's linear term: the gradient, the held bounds' proximal terms (`QpData::held`),
-    /// the elastic slacks' weight.
-    pub(super) fn linear_term(&self, data: &QpData<'_>) -> Vec<f64> {
+    /// The QP's linear term: the gradient, the held rows' proximal terms -rho b_r a_r
+    /// (`QpData::held`; `a_values` in A's order), the elastic slacks' weight.
+    pub(super) fn linear_term(&self, data: &QpData<'_>, a_values: &[f64]) -> Vec<f64> {
         let mut q = Vec::with_capacity(self.n_vars + self.n_slacks);
         q.extend_from_slice(data.gradient);
-        for &(j, c) in data.held {
-            q[j] -= data.augmentation * c;
+        if !data.held.is_empty() {
+            let mut held_b = vec![None; self.n_rows];
+            for &(r, b) in data.held {
+                held_b[r] = Some(b);
+            }
+            for j in 0..self.n_vars {
+                for k in self.a_col_ptr[j]..self.a_col_ptr[j + 1] {
+                    if let Some(b) = held_b[self.a_row_idx[k]] {
+                        q[j] -= data.augmentation * b * a_values[k];
+                    }
+                }
+            }
         }
         q.resize(self.n_vars + self.n_slacks, data.slack_weight);
         q
+    }
+
+    /// A x over every row (`a_values` in A's order, `x` the step columns and slacks).
+    fn row_products(&self, a_values: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut ax = vec![0.0; self.n_rows];
+        for (j, &xj) in x.iter().enumerate().take(self.a_col_ptr.len() - 1) {
+            for k in self.a_col_ptr[j]..self.a_col_ptr[j + 1] {
+                ax[self.a_row_idx[k]] += a_values[k] * xj;
+            }
+        }
+        ax
+    }
+
+    /// The rows the last answer held active (`active`, one flag per NonnegativeCone row)
+    /// whose bound the point (`x`, constraint values `g`) sits on within `distance` times
+    /// max(1, |bound|): (row, right-hand side b_r) in `out`, for `augment.rs`.
+    pub fn held_rows(
+        &self,
+        active: &[bool],
+        x: &[f64],
+        g: &[f64],
+        bounds: &QpBounds<'_>,
+        distance: f64,
+        out: &mut Vec<(usize, f64)>,
+    ) {
+        out.clear();
+        if active.len() != self.n_rows - self.n_zero_rows {
+            return;
+        }
+        let mut hold = |row: Option<usize>, b: f64, bound: f64| {
+            if let Some(r) = row {
+                if active[r - self.n_zero_rows] && b.abs() <= distance * bound.abs().max(1.0) {
+                    out.push((r, b));
+                }
+            }
+        };
+        for i in 0..self.n_cons {
+            hold(self.up_row[i], bounds.g_upper[i] - g[i], bounds.g_upper[i]);
+            hold(self.lo_row[i], g[i] - bounds.g_lower[i], bounds.g_lower[i]);
+        }
+        for j in 0..self.n_vars {
+            hold(self.ub_row[j], bounds.x_upper[j] - x[j], bounds.x_upper[j]);
+            hold(self.lb_row[j], x[j] - bounds.x_lower[j], bounds.x_lower[j]);
+        }
+        out.sort_unstable_by_key(|&(r, _)| r);
     }
 
     /// Sets up and solves one QP. Never panics: Clarabel's set-up errors come back as
@@ -469,6 +525,7 @@ impl QpLayout {
     ) -> QpSolution {
         let n_cols = self.n_vars + self.n_slacks;
         let a_values = self.a_values(data.jac_values);
+        let q = self.linear_term(data, &a_values);
         let mut b = self.rhs(data, bounds);
         let mut a_col_ptr = self.a_col_ptr.clone();
         let mut a_row_idx = self.a_row_idx.clone();
@@ -500,7 +557,6 @@ impl QpLayout {
             self.p_row_idx.clone(),
             data.hessian_upper.to_vec(),
         );
-        let q = self.linear_term(data);
 
         let failed = |status: SolverStatus| QpSolution {
             status,
@@ -631,18 +687,15 @@ impl QpLayout {
                     }
                 }
             }
-            // A held bound the answer holds: the interior point ends near it, not on it, and
-            // rho (d_j - c_j) is B's multiplier less the answer's (the row is +e_j for the
-            // upper side, -e_j for the lower). Where the answer releases it, it has none.
-            let holds = |r: Option<usize>| {
-                r.filter(|&r| answer.active.get(r - self.n_zero_rows) == Some(&true))
-            };
-            for &(j, c) in data.held {
-                let shift = data.augmentation * (x[j] - c);
-                if let Some(r) = holds(self.ub_row[j]) {
-                    z[r] += shift;
-                } else if let Some(r) = holds(self.lb_row[j]) {
-                    z[r] -= shift;
+            // A held row the answer holds: the interior point ends near its bound, not on
+            // it, and rho (a_r'd - b_r) is B's multiplier less the answer's. Where the answer
+            // releases it, it has none.
+            if !data.held.is_empty() {
+                let ax = self.row_products(a_values, x);
+                for &(r, b) in data.held {
+                    if answer.active.get(r - self.n_zero_rows) == Some(&true) {
+                        z[r] += data.augmentation * (ax[r] - b);
+                    }
                 }
             }
         }

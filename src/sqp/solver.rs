@@ -32,7 +32,6 @@ mod steps;
 
 use super::augment::Augmentation;
 use super::hessian::HessianApprox;
-use super::least_norm::Activity;
 use super::log::IterationLog;
 use super::qp::QpBounds;
 use super::result::SqpResult;
@@ -164,6 +163,9 @@ struct Work {
 struct Info {
     iteration: usize,
     elastic_iterations: usize,
+    /// Elastic steps in a row, and the violation before the first of them (`solve_qp`).
+    elastic_streak: usize,
+    streak_violation: f64,
     /// Accepted points of the second-order correction.
     soc_accepted: usize,
     restorations: usize,
@@ -234,11 +236,9 @@ struct Curvature {
     /// The normal QP's P when augmented.
     normal_upper: Vec<f64>,
     rho: f64,
-    /// The variables whose held bound the augmentation covers (`Augmentation::choose`), and
-    /// the activity buffers they are found with.
+    /// The rows the augmentation holds (`Augmentation::choose`): NonnegativeCone row and
+    /// right-hand side.
     held: Vec<(usize, f64)>,
-    row_activity: Vec<Activity>,
-    var_activity: Vec<Activity>,
     /// Blocks clipped for this iteration's QP.
     clipped: usize,
 }

@@ -147,7 +147,7 @@ impl QpLayout {
         // answer in MAX_ITERATIONS) and no prediction held.
         let mut settings = clarabel_settings(options, true);
         settings.max_iter = MAX_ITERATIONS;
-        let q = self.linear_term(data);
+        let q = self.linear_term(data, a_values);
         let solver = match &mut kept_solver.solver {
             Some(solver) if kept_solver.active == active => {
                 // The same rows as last time: new values in the set-up's structure.

@@ -211,7 +211,7 @@ pub(super) struct QpHessian<'a> {
     pub elastic: &'a [f64],
     /// rho of the normal QP's augmentation (0 when it is not augmented).
     pub rho: f64,
-    /// The variables whose held bound the augmentation covers (`QpData::held`).
+    /// The rows the augmentation holds (`QpData::held`).
     pub held: &'a [(usize, f64)],
 }
 

@@ -433,8 +433,6 @@ fn curvature(
         normal_upper: Vec::with_capacity(qps.normal.p_nnz()),
         rho: 0.0,
         held: Vec::new(),
-        row_activity: Vec::new(),
-        var_activity: Vec::new(),
         clipped: 0,
     }
 }
@@ -444,6 +442,8 @@ fn new_info(f_start: f64) -> Info {
     Info {
         iteration: 0,
         elastic_iterations: 0,
+        elastic_streak: 0,
+        streak_violation: 0.0,
         soc_accepted: 0,
         restorations: 0,
         unbounded_qps: 0,

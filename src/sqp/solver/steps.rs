@@ -8,13 +8,13 @@
 //! `Solver::recover` (`recover.rs`), never decided here.
 
 use super::line_search::{line_search, Accepted};
-use super::qps::{qp_tolerance, status_name, Qps};
+use super::qps::{qp_tolerance, status_name};
 use super::recover::{diverging, Trouble};
 use super::second_order::{self, Verdict};
 use super::state::{LastIteration, State};
 use super::step::{compute_step, Step, StepOutcome};
 use super::{inf_norm, Flow, Pass, Solver};
-use crate::sqp::least_norm::{Activity, Projection};
+use crate::sqp::least_norm::Projection;
 use crate::sqp::log::LogRow;
 use crate::sqp::merit::{merit, row_violations, update_weights};
 use crate::sqp::status::SqpStatus;
@@ -242,14 +242,15 @@ impl Solver<'_> {
             h.approx.raw_upper_values(&mut h.raw_upper);
             let a_values = self.qps.normal.a_values(&self.state.jac);
             let min_eigenvalue = self.settings.hessian_min_eigenvalue;
-            held_bounds(
-                &self.qps,
+            self.qps.normal.held_rows(
+                &self.qps.prediction.active,
                 &self.state.x,
-                &self.bounds.x_lower,
-                &self.bounds.x_upper,
-                (&mut h.row_activity, &mut h.var_activity),
+                &self.state.g,
+                &self.bounds.qp(),
+                HELD_DISTANCE,
                 &mut h.held,
             );
+            aug.retain_holdable(&mut h.held);
             match aug.choose(
                 &h.raw_upper,
                 &a_values,
@@ -269,7 +270,7 @@ impl Solver<'_> {
                             chosen.rho,
                             chosen.delta,
                             if chosen.with_held {
-                                format!(" ({} held bounds)", h.held.len())
+                                format!(" ({} held rows)", h.held.len())
                             } else {
                                 String::new()
                             }
@@ -323,7 +324,9 @@ impl Solver<'_> {
         };
         if step.elastic {
             self.info.elastic_iterations += 1;
+            self.elastic_streak(theta);
         } else {
+            self.info.elastic_streak = 0;
             let projection = self.qps.least_norm_multipliers(
                 &self.state.jac,
                 &step.active,
@@ -339,6 +342,35 @@ impl Solver<'_> {
             }
         }
         Continue(step)
+    }
+
+    /// The elastic weight against a violation that persists: every `ELASTIC_STREAK` elastic
+    /// steps in a row that have not halved the (nonlinear) violation `theta` raise the weight
+    /// tenfold. Each elastic QP raises it only while its *linearised* reduction is below a
+    /// tenth, and a weight below the constraints' multipliers lets the l1 merit settle at an
+    /// infeasible point whose every step still reduces the linearisation that much: single_d
+    /// with the exact Hessian crept for 500 iterations at weight 1e3 with the payload at its
+    /// bound, the orbit out of reach.
+    fn elastic_streak(&mut self, theta: f64) {
+        let info = &mut self.info;
+        info.elastic_streak += 1;
+        if info.elastic_streak == 1 {
+            info.streak_violation = theta;
+            return;
+        }
+        if !info.elastic_streak.is_multiple_of(ELASTIC_STREAK) {
+            return;
+        }
+        let weight = &mut self.penalty.elastic;
+        if theta > 0.5 * info.streak_violation && *weight < self.settings.max_elastic_penalty {
+            *weight = (*weight * 10.0).min(self.settings.max_elastic_penalty);
+            self.log.note(&format!(
+                "{ELASTIC_STREAK} elastic steps have not halved the violation ({:.2e} -> {theta:.2e}): \
+                 elastic weight raised to {weight:.1e}",
+                info.streak_violation
+            ));
+        }
+        info.streak_violation = theta;
     }
 
     /// The KKT test at the current point with the QP's multipliers (exact for a zero
@@ -554,36 +586,12 @@ impl Solver<'_> {
     }
 }
 
-/// How near a bound the last QP held a variable must be (relative to the bound's size) for
-/// the augmentation to hold it: a variable the line search left short of it is not pulled
-/// there with the weight rho (up to 1e6 times the Hessian's scale), which took Delta III
-/// and ascent2d to QP failures.
-const HELD_DISTANCE: f64 = 1e-8;
+/// Elastic steps in a row after which a violation that has not halved raises the elastic
+/// weight (`elastic_streak`).
+const ELASTIC_STREAK: usize = 10;
 
-/// The bounds the last normal QP answer held active and on which the variable sits, as
-/// (variable, step to the bound) in `held` (`Augmentation::choose`, `QpData::held`). The buffers `rows` and `vars` take the
-/// answer's activities.
-fn held_bounds(
-    qps: &Qps,
-    x: &[f64],
-    x_lower: &[f64],
-    x_upper: &[f64],
-    (rows, vars): (&mut Vec<Activity>, &mut Vec<Activity>),
-    held: &mut Vec<(usize, f64)>,
-) {
-    held.clear();
-    let active = &qps.prediction.active;
-    if active.len() != qps.normal.n_rows - qps.normal.n_zero_rows {
-        return;
-    }
-    qps.normal.activities(active, rows, vars);
-    let on = |v: f64, b: f64| (v - b).abs() <= HELD_DISTANCE * b.abs().max(1.0);
-    held.extend((0..x.len()).filter_map(|j| {
-        let bound = match vars[j] {
-            Activity::Lower => x_lower[j],
-            Activity::Upper => x_upper[j],
-            Activity::Equality | Activity::Inactive => return None,
-        };
-        on(x[j], bound).then_some((j, bound - x[j]))
-    }));
-}
+/// How near its bound a row the last QP held must be (relative to the bound's size, scaled)
+/// for the augmentation to hold it: a variable or row the line search left short of it is
+/// not pulled there with the weight rho (up to 1e6 times the Hessian's scale), which took
+/// Delta III and ascent2d to QP failures.
+const HELD_DISTANCE: f64 = 1e-8;
