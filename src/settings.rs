@@ -83,8 +83,8 @@ pub const KEYS: &[Key] = &[
     Key {
         key: "sqp.hessian",
         kind: Kind::Choice(&["block_sr1", "block_bfgs", "dense_bfgs", "exact"]),
-        default: "\"block_sr1\"",
-        doc: "the QP Hessian: block SR1 with damped BFGS fallback, block or dense damped BFGS, or the exact Hessian of the tapes",
+        default: "\"exact\"",
+        doc: "the QP Hessian: the exact Hessian of the tapes, block SR1 with damped BFGS fallback, or block or dense damped BFGS",
     },
     Key {
         key: "sqp.scaling",

@@ -2,7 +2,7 @@
 //! 3, 4 and 5): the compile summaries of `models/ariane5/case1.ocp`, `case1a.ocp` and
 //! `case2.ocp` are snapshotted (text only), and cases 1 and 2 are solved from their own files
 //! on their full grids (case 1's is the one the README's main command solves) and checked
-//! against the paper with the tolerances: status `Converged` (case 2: `Acceptable`), verification passed,
+//! against the paper with the tolerances: status `Converged`, verification passed,
 //! payload 2 within 10 % of Table 5's 2 020 kg (case 1), the second orbit's inclination within
 //! 1.5 deg of 93.9 deg (case 2), the empty main stage's splash-down at least 200 km from a
 //! continental coast (the coast distance is signed, positive at sea, so the point is also on
@@ -10,9 +10,7 @@
 
 mod ariane5_support;
 
-use ariane5_support::{
-    compile_summary, mission, output, solve_acceptable_and_verified, solve_converged_and_verified,
-};
+use ariane5_support::{compile_summary, mission, output, solve_converged_and_verified};
 
 #[test]
 fn compile_summaries_of_the_dual_payload_missions() {
@@ -41,10 +39,11 @@ fn case1_converges_from_its_file_near_the_papers_table_5() {
 
 #[test]
 fn case2_solves_from_its_file_near_the_papers_table_5() {
-    // Full grid (the file as it is; about 560 SQP iterations over its steps and re-solve,
-    // about 35 s of CPU with frozen DOPRI5 steps, docs/results.md). Its steps end at the acceptable level, not `Converged`: the SQP crawls along
-    // the direction that slides the second burn along the orbit (docs/results.md, case 2).
-    let outcome = solve_acceptable_and_verified("case2");
+    // Full grid (the file as it is; 28 + 0 SQP iterations and one at the tighter re-solve,
+    // about 4.5 s of CPU with the exact Hessian, docs/results.md; with block SR1 its steps
+    // ended at the acceptable level after 500 + 76 iterations, crawling along the direction
+    // that slides the second burn along the orbit).
+    let outcome = solve_converged_and_verified("case2");
     // Paper, Table 5, case 2: inclination of the second orbit 93.9 deg; the issue's
     // acceptance is 1.5 deg.
     let incl = output(&outcome.outputs, "incl2_deg");

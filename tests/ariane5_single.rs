@@ -44,3 +44,27 @@ fn single_a_converges_from_its_file_near_the_papers_table_7() {
     // The splash-down point must be at sea (the coast distance is positive at sea).
     assert!(output(&outcome.outputs, "splash_coast_km") > 0.0);
 }
+
+/// The farthest splash-down site (260 deg, a reentry of more than 4 900 s), the mission that
+/// ended `acceptable` with block SR1: with the exact Hessian it converges (docs/results.md,
+/// "The exact Hessian by default").
+#[test]
+fn single_d_converges_from_its_file_near_the_papers_table_7() {
+    let outcome = solve_converged_and_verified("single_d");
+    // Paper, Table 7, case d.
+    let payload = output(&outcome.outputs, "payload_kg");
+    assert!(
+        (payload - 10790.0).abs() <= 0.10 * 10790.0,
+        "payload {payload} kg against the paper's 10 790 kg"
+    );
+    // The output is in (-180, 180]: 260 deg east is -100 deg.
+    let lon = output(&outcome.outputs, "splash_lon_deg");
+    assert!(
+        (lon - 260.0)
+            .rem_euclid(360.0)
+            .min((260.0 - lon).rem_euclid(360.0))
+            <= 0.1,
+        "splash-down longitude {lon} deg against 260 deg"
+    );
+    assert!(output(&outcome.outputs, "splash_coast_km") > 0.0);
+}

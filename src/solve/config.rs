@@ -7,7 +7,7 @@
 
 use crate::ir::{self, Program};
 use crate::settings::IntegratorMethod;
-use crate::sqp::{SettingValue, SqpSettings};
+use crate::sqp::{HessianKind, SettingValue, SqpSettings};
 use crate::transcribe::{IntegratorChoice, TranscribeOptions};
 
 #[derive(Clone, Debug)]
@@ -103,9 +103,20 @@ impl SolveConfig {
         Ok(())
     }
 
-    /// The mission's `settings` block applied to the defaults.
+    /// The mission's `settings` block applied to the defaults. A mission with phases takes
+    /// the shooting NLP's exact Hessian: with block SR1 (the generic NLP default) case 2 and
+    /// single_d crept along their flat directions and ended `acceptable`; with the exact
+    /// Hessian and the held rows of its augmentation every mission of models/ converges
+    /// (docs/solver.md, "Classic missions"; docs/results.md). A problem without phases (an
+    /// NLP written as a mission) keeps block SR1: on the Hock-Schittkowski and unbounded
+    /// problems of tests/nlp the exact Hessian converged to another local minimum (HS061,
+    /// -81.92 against -143.65) and ran unbounded problems to the iteration limit instead of
+    /// `unbounded`.
     pub fn from_program(program: &Program) -> Result<SolveConfig, String> {
         let mut config = SolveConfig::default();
+        if !program.phases.is_empty() {
+            config.sqp.hessian = HessianKind::Exact;
+        }
         for s in &program.settings {
             config.set(&s.key, &s.value)?;
         }

@@ -367,7 +367,7 @@ pub(super) fn compress_columns(columns: &mut [Vec<usize>]) -> (Vec<usize>, Vec<u
 mod tests {
     use super::*;
     use crate::nlp::CscPattern;
-    use crate::sqp::qp::{QpBounds, QpData, QpLayout, QpOptions};
+    use crate::sqp::qp::{QpBounds, QpData, QpLayout, QpOptions, QpSolution};
     use clarabel::solver::SolverStatus;
 
     #[test]
@@ -425,105 +425,37 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_held_bound_makes_negative_curvature_along_it_exact() {
-        // B = diag(1, -1, 1) in (u, v, w), grad = (1, 1, 0), row w = 0, bound v >= 0 with
-        // v = 0 and held by the last QP. On the row's null space B is indefinite (v), so no
-        // rho serves without the bound; with it, B + rho e_v e_v' is positive. The QP's
-        // solution at the held bound is the exact one: u = -1, v = w = 0, and stationarity
-        // of B gives the bound's multiplier nu_v = -1 (lower side), with no delta added.
-        let pattern = CscPattern::from_triplets(1, 3, &[(0, 2)]);
-        let jac = [1.0];
-        let bounds = QpBounds {
-            x_lower: &[f64::NEG_INFINITY, 0.0, f64::NEG_INFINITY],
-            x_upper: &[f64::INFINITY; 3],
-            g_lower: &[0.0],
-            g_upper: &[0.0],
-        };
+    /// The QP at x = 0 with B = diag(1, -1, 1) in (u, v, w) and grad = (1, 1, 0) over three
+    /// one-variable blocks, its one NonnegativeCone row active in the last QP and on its
+    /// bound: asserts that no rho serves without holding that row and that holding it does
+    /// (no delta), and gives the QP's answer.
+    fn held_qp(pattern: &CscPattern, jac: &[f64], bounds: &QpBounds<'_>) -> QpSolution {
         let blocks = [0..1, 1..2, 2..3];
-        let mut layout = QpLayout::new(&pattern, &bounds, &blocks, false);
+        let mut layout = QpLayout::new(pattern, bounds, &blocks, false);
         let mut aug = Augmentation::new(&layout).expect("one equality row");
         let (cp, ri) = aug.pattern();
         layout.set_p_pattern(cp.to_vec(), ri.to_vec());
         let block = [1.0, -1.0, 1.0];
-        let a_values = layout.a_values(&jac);
+        let a_values = layout.a_values(jac);
         let mut p = Vec::new();
         assert!(
             aug.choose(&block, &a_values, 1e-8, &[], &mut p)
                 .is_some_and(|c| c.delta > 1e-6),
-            "without the held bound only a delta serves"
+            "without the held row only a delta serves"
         );
-        // The one NonnegativeCone row (v's lower bound, Clarabel row 1) active and on it.
+        let g = vec![0.0; pattern.n_rows];
         let mut held = Vec::new();
-        layout.held_rows(&[true], &[0.0; 3], &[0.0], &bounds, 1e-8, &mut held);
-        assert_eq!(held, vec![(1, 0.0)]);
+        layout.held_rows(&[true], &[0.0; 3], &g, bounds, 1e-8, &mut held);
         aug.retain_holdable(&mut held);
-        assert_eq!(held.len(), 1, "a bound's single entry is always holdable");
-        let chosen = aug
-            .choose(&block, &a_values, 1e-8, &held, &mut p)
-            .expect("positive with the held bound");
-        assert!(chosen.with_held && chosen.rho > 0.0, "{chosen:?}");
-        let data = QpData {
-            x: &[0.0, 0.0, 0.0],
-            constraint_constant: &[0.0],
-            jac_values: &jac,
-            gradient: &[1.0, 1.0, 0.0],
-            hessian_upper: &p,
-            slack_weight: 0.0,
-            augmentation: chosen.rho,
-            held: &held,
-        };
-        let options = QpOptions {
-            max_iterations: 200,
-            tolerance: 1e-10,
-            time_limit: f64::INFINITY,
-        };
-        let sol = layout.solve(&data, &bounds, &options);
-        assert_eq!(sol.status, SolverStatus::Solved);
-        assert!((sol.step[0] + 1.0).abs() < 1e-7, "{:?}", sol.step);
-        assert!(
-            sol.step[1].abs() < 1e-7 && sol.step[2].abs() < 1e-7,
-            "{:?}",
-            sol.step
-        );
-        assert!((sol.nu[1] + 1.0).abs() < 1e-7, "{:?}", sol.nu);
-    }
-
-    #[test]
-    fn a_held_constraint_row_makes_negative_curvature_along_it_exact() {
-        // B = diag(1, -1, 1) in (u, v, w), grad = (1, 1, 0), rows w = 0 and v + w >= 0, the
-        // second active in the last QP and on its bound at x = 0. Only the held row makes B
-        // positive on the rows' null space (u alone). The exact QP step is u = -1, v = w = 0;
-        // stationarity of B: v: 1 + lambda_1 = 0, w: lambda_0 + lambda_1 = 0, so
-        // lambda = (1, -1) (the lower side's multiplier is negative).
-        let pattern = CscPattern::from_triplets(2, 3, &[(0, 2), (1, 1), (1, 2)]);
-        let jac = [1.0, 1.0, 1.0];
-        let bounds = QpBounds {
-            x_lower: &[f64::NEG_INFINITY; 3],
-            x_upper: &[f64::INFINITY; 3],
-            g_lower: &[0.0, 0.0],
-            g_upper: &[0.0, f64::INFINITY],
-        };
-        let blocks = [0..1, 1..2, 2..3];
-        let mut layout = QpLayout::new(&pattern, &bounds, &blocks, false);
-        let mut aug = Augmentation::new(&layout).expect("one equality row");
-        let (cp, ri) = aug.pattern();
-        layout.set_p_pattern(cp.to_vec(), ri.to_vec());
-        let block = [1.0, -1.0, 1.0];
-        let a_values = layout.a_values(&jac);
-        let mut held = Vec::new();
-        layout.held_rows(&[true], &[0.0; 3], &[0.0, 0.0], &bounds, 1e-8, &mut held);
-        aug.retain_holdable(&mut held);
-        assert_eq!(held, vec![(1, 0.0)]);
-        let mut p = Vec::new();
+        assert_eq!(held, vec![(1, 0.0)], "Clarabel row 1 held, on its bound");
         let chosen = aug
             .choose(&block, &a_values, 1e-8, &held, &mut p)
             .expect("positive with the held row");
         assert!(chosen.with_held && chosen.delta < 1e-6, "{chosen:?}");
         let data = QpData {
             x: &[0.0; 3],
-            constraint_constant: &[0.0, 0.0],
-            jac_values: &jac,
+            constraint_constant: &g,
+            jac_values: jac,
             gradient: &[1.0, 1.0, 0.0],
             hessian_upper: &p,
             slack_weight: 0.0,
@@ -535,13 +467,51 @@ mod tests {
             tolerance: 1e-10,
             time_limit: f64::INFINITY,
         };
-        let sol = layout.solve(&data, &bounds, &options);
+        let sol = layout.solve(&data, bounds, &options);
         assert_eq!(sol.status, SolverStatus::Solved);
+        // The exact step of B at the held row: u = -1, v = w = 0.
         assert!((sol.step[0] + 1.0).abs() < 1e-7, "{:?}", sol.step);
         assert!(
             sol.step[1].abs() < 1e-7 && sol.step[2].abs() < 1e-7,
             "{:?}",
             sol.step
+        );
+        sol
+    }
+
+    #[test]
+    fn a_held_bound_makes_negative_curvature_along_it_exact() {
+        // Row w = 0, bound v >= 0: on the row's null space B is indefinite (v); with the
+        // bound held, B + rho e_v e_v' is positive. Stationarity of B at the exact step gives
+        // the bound's multiplier nu_v = -1 (lower side).
+        let sol = held_qp(
+            &CscPattern::from_triplets(1, 3, &[(0, 2)]),
+            &[1.0],
+            &QpBounds {
+                x_lower: &[f64::NEG_INFINITY, 0.0, f64::NEG_INFINITY],
+                x_upper: &[f64::INFINITY; 3],
+                g_lower: &[0.0],
+                g_upper: &[0.0],
+            },
+        );
+        assert!((sol.nu[1] + 1.0).abs() < 1e-7, "{:?}", sol.nu);
+    }
+
+    #[test]
+    fn a_held_constraint_row_makes_negative_curvature_along_it_exact() {
+        // Rows w = 0 and v + w >= 0 (two entries: its couplings join P's pattern). With the
+        // second held only u is free on the rows' null space. Stationarity of B: v:
+        // 1 + lambda_1 = 0, w: lambda_0 + lambda_1 = 0, so lambda = (1, -1) (the lower
+        // side's multiplier is negative).
+        let sol = held_qp(
+            &CscPattern::from_triplets(2, 3, &[(0, 2), (1, 1), (1, 2)]),
+            &[1.0, 1.0, 1.0],
+            &QpBounds {
+                x_lower: &[f64::NEG_INFINITY; 3],
+                x_upper: &[f64::INFINITY; 3],
+                g_lower: &[0.0, 0.0],
+                g_upper: &[0.0, f64::INFINITY],
+            },
         );
         assert!((sol.lambda[0] - 1.0).abs() < 1e-6, "{:?}", sol.lambda);
         assert!((sol.lambda[1] + 1.0).abs() < 1e-6, "{:?}", sol.lambda);

@@ -49,20 +49,6 @@ pub fn solve_converged_and_verified(name: &str) -> MissionOutcome {
     solve_and_verify(name, &[ocp::sqp::SqpStatus::Converged])
 }
 
-/// As `solve_converged_and_verified`, with the last step's status `Converged` or `Acceptable`
-/// (the KKT conditions at the acceptable level; case 2, docs/results.md).
-// Used by `ariane5_dual.rs` only; each test crate compiles this module on its own.
-#[allow(dead_code)]
-pub fn solve_acceptable_and_verified(name: &str) -> MissionOutcome {
-    solve_and_verify(
-        name,
-        &[
-            ocp::sqp::SqpStatus::Converged,
-            ocp::sqp::SqpStatus::Acceptable,
-        ],
-    )
-}
-
 fn solve_and_verify(name: &str, statuses: &[ocp::sqp::SqpStatus]) -> MissionOutcome {
     let (session, mission) = compile(&mission(name));
     let config = session
