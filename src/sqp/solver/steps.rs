@@ -350,7 +350,8 @@ impl Solver<'_> {
     /// tenth, and a weight below the constraints' multipliers lets the l1 merit settle at an
     /// infeasible point whose every step still reduces the linearisation that much: single_d
     /// with the exact Hessian crept for 500 iterations at weight 1e3 with the payload at its
-    /// bound, the orbit out of reach.
+    /// bound, the orbit out of reach (67 iterations with the rule; 124 when it waited ten
+    /// steps).
     fn elastic_streak(&mut self, theta: f64) {
         let info = &mut self.info;
         info.elastic_streak += 1;
@@ -588,7 +589,7 @@ impl Solver<'_> {
 
 /// Elastic steps in a row after which a violation that has not halved raises the elastic
 /// weight (`elastic_streak`).
-const ELASTIC_STREAK: usize = 10;
+const ELASTIC_STREAK: usize = 5;
 
 /// How near its bound a row the last QP held must be (relative to the bound's size, scaled)
 /// for the augmentation to hold it: a variable or row the line search left short of it is
