@@ -8,6 +8,9 @@
 #   ONLY="single_a case1"   a subset (default: single_a single_b single_c single_d
 #                           single_free case1 case1a case2)
 #   OUT=target/ariane-ratio where the raw results (one JSON line per solve) and table.md go
+#   OURS_SET="mesh.refine=false" (default) `--set` items for our side only: the baseline
+#                           has no mesh refinement, so ours solves the same grids (OURS_SET=""
+#                           measures ours with the refinement on)
 # Each side solves the mission file of its own commit (`ocp solve FILE --json`, the whole
 # process timed: user + system CPU of the child, from getrusage). The table gives per mission
 # the median CPU of each side, the ratio baseline / ours (the speed-up), both statuses, both
@@ -18,6 +21,7 @@ ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$ROOT"
 BASE=${BASE:-c20751f}
 ROUNDS=${ROUNDS:-1}
+export OURS_SET=${OURS_SET-mesh.refine=false}
 MISSIONS=${ONLY:-"single_a single_b single_c single_d single_free case1 case1a case2"}
 OUT=${OUT:-target/ariane-ratio}
 BASE_FULL=$(git rev-parse --verify "$BASE^{commit}") || { echo "no commit $BASE"; exit 1; }
@@ -44,7 +48,11 @@ solve() {
 import json, os, resource, subprocess, sys
 side, binary, cwd, mission, rnd = sys.argv[1:6]
 before = resource.getrusage(resource.RUSAGE_CHILDREN)
-p = subprocess.run([binary, "solve", f"models/ariane5/{mission}.ocp", "--json"], cwd=cwd,
+extra = os.environ.get("OURS_SET", "").split() if side == "ours" else []
+args = [binary, "solve", f"models/ariane5/{mission}.ocp", "--json"]
+for item in extra:
+    args += ["--set", item]
+p = subprocess.run(args, cwd=cwd,
                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
 after = resource.getrusage(resource.RUSAGE_CHILDREN)
 cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)

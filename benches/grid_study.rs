@@ -5,6 +5,9 @@
 //! and CPU time. Delta III splits N as the peer does (N/5, N/5, N/5, 2N/5 over its four
 //! phases), so N must be a multiple of 5; Goddard uses N intervals with N constant thrust
 //! pieces.
+//! Each grid is solved twice: with the mesh refinement off (the grid as given) and on (the
+//! default; the table gives the final node count): issue 21's objective error against solve
+//! time, refinement on and off.
 //! Run with `cargo bench --bench grid_study` (default N = 20 50 100 200; `-- 20 50` for
 //! others, `-- goddard` or `-- delta3` for one mission).
 
@@ -64,8 +67,8 @@ fn main() {
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average (1, 5, 15 min): {}", load.trim());
     println!();
-    println!("| mission | N | status | iterations | objective | published | rel. error | verification | wall [s] | CPU [s] |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| mission | N | refinement | final nodes | status | iterations | objective | published | rel. error | verification | wall [s] | CPU [s] |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let missions: [(&str, f64, Split); 2] = [
         ("delta3", 7529.712, |n| vec![n / 5, n / 5, n / 5, 2 * n / 5]),
         ("goddard", 1.01283, |n| vec![n]),
@@ -78,31 +81,51 @@ fn main() {
         let original = std::fs::read_to_string(&path).expect("the mission file is readable");
         for &n in &grids {
             let Some(text) = regrid(&original, &split(n)) else {
-                println!("| {stem} | {n} | cannot regrid | | | | | | | |");
+                println!("| {stem} | {n} | | | cannot regrid | | | | | | | |");
                 continue;
             };
-            let start = Instant::now();
-            let cpu_start = thread_cpu_time();
-            let mut session = Session::from_env();
-            let Ok(mission) = session.check_source(&path, &text) else {
-                println!("| {stem} | {n} | does not check | | | | | | | |");
-                continue;
-            };
-            let config = session.config(&mission).expect("valid settings");
-            let outcome = session.solve(&mission, &config, None, &mut std::io::sink());
-            let (cpu, wall) = (thread_cpu_time() - cpu_start, start.elapsed().as_secs_f64());
-            match outcome {
-                Ok(o) => println!(
-                    "| {stem} | {n} | {} | {} | {:.9} | {published} | {:+.1e} | {} ({:.1e}) | {wall:.2} | {cpu:.2} |",
-                    o.result.status,
-                    o.iterations,
-                    o.objective,
-                    (o.objective - published) / published,
-                    if o.verification.passed { "passed" } else { "FAILED" },
-                    o.verification.max_violation,
-                ),
-                Err(_) => println!("| {stem} | {n} | solve error | | | | | | {wall:.2} | {cpu:.2} |"),
+            for refine in [false, true] {
+                study_row(stem, n, published, &path, &text, refine);
             }
+        }
+    }
+}
+
+/// One solve of the regridded mission `text`, refinement `refine`, as a table row.
+fn study_row(stem: &str, n: usize, published: f64, path: &Path, text: &str, refine: bool) {
+    let start = Instant::now();
+    let cpu_start = thread_cpu_time();
+    let mut session = Session::from_env();
+    let Ok(mission) = session.check_source(path, text) else {
+        println!("| {stem} | {n} | {refine} | | does not check | | | | | | | |");
+        return;
+    };
+    let mut config = session.config(&mission).expect("valid settings");
+    config.mesh.refine = refine;
+    let outcome = session.solve(&mission, &config, None, &mut std::io::sink());
+    let (cpu, wall) = (thread_cpu_time() - cpu_start, start.elapsed().as_secs_f64());
+    match outcome {
+        Ok(o) => {
+            let nodes: usize = o
+                .shooting
+                .plan()
+                .phases
+                .iter()
+                .map(|p| p.node_tau.len())
+                .sum();
+            println!(
+                "| {stem} | {n} | {} | {nodes} | {} | {} | {:.9} | {published} | {:+.1e} | {} ({:.1e}) | {wall:.2} | {cpu:.2} |",
+                if refine { "on" } else { "off" },
+                o.result.status,
+                o.iterations,
+                o.objective,
+                (o.objective - published) / published,
+                if o.verification.passed { "passed" } else { "FAILED" },
+                o.verification.max_violation,
+            )
+        }
+        Err(_) => {
+            println!("| {stem} | {n} | {refine} | | solve error | | | | | | {wall:.2} | {cpu:.2} |")
         }
     }
 }

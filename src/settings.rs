@@ -176,6 +176,30 @@ pub const KEYS: &[Key] = &[
         default: "1e-6",
         doc: "largest violation the verification's re-integration may show, relative to each row's scale",
     },
+    Key {
+        key: "mesh.refine",
+        kind: Kind::Bool,
+        default: "true",
+        doc: "refine the shooting and control grids after the solve until every interval's error estimate is within mesh.tolerance (default true for a mission with phases)",
+    },
+    Key {
+        key: "mesh.tolerance",
+        kind: Kind::Number,
+        default: "1e-6",
+        doc: "the local error target of an interval, relative to each state's nominal (and each integral's size)",
+    },
+    Key {
+        key: "mesh.max_rounds",
+        kind: Kind::Integer,
+        default: "10",
+        doc: "refinement rounds after the first solve",
+    },
+    Key {
+        key: "mesh.max_nodes",
+        kind: Kind::Integer,
+        default: "1000",
+        doc: "the most shooting nodes the refinement gives one phase",
+    },
 ];
 
 /// The entry of `key`.

@@ -251,6 +251,8 @@ fn sample() -> Solution {
                 unit: "m".into(),
             }],
         },
+        mesh: None,
+        switching: Vec::new(),
     }
 }
 

@@ -71,10 +71,12 @@ fn brachistochrone() {
 fn brachistochrone_exact_hessian_converges_superlinearly() {
     let outcome = solve("models/classic/brachistochrone.ocp");
     assert_eq!(outcome.result.status, SqpStatus::Converged);
+    // The solve on the mission's own grid (later steps are mesh refinement rounds).
+    let first = &outcome.steps[0];
     assert!(
-        outcome.iterations <= 10,
+        first.iterations <= 10,
         "{} SQP iterations (clipped blocks: 26)",
-        outcome.iterations
+        first.iterations
     );
 }
 
@@ -91,10 +93,11 @@ fn goddard() {
 fn goddard_exact_hessian_converges_superlinearly() {
     let outcome = solve("models/classic/goddard.ocp");
     assert_eq!(outcome.result.status, SqpStatus::Converged);
+    let first = &outcome.steps[0];
     assert!(
-        outcome.iterations <= 12,
+        first.iterations <= 12,
         "{} SQP iterations (inertia correction: 58)",
-        outcome.iterations
+        first.iterations
     );
 }
 
@@ -127,10 +130,11 @@ fn bryson_denham() {
 fn bryson_denham_first_hessian_sees_the_cost_curvature() {
     let outcome = solve("models/classic/bryson_denham.ocp");
     assert_eq!(outcome.result.status, SqpStatus::Converged);
+    let first = &outcome.steps[0];
     assert!(
-        outcome.iterations <= 2,
+        first.iterations <= 2,
         "{} SQP iterations (zero starting multipliers: 3)",
-        outcome.iterations
+        first.iterations
     );
 }
 

@@ -344,7 +344,10 @@ fn the_guess_starts_every_branch_from_its_predecessor_and_follows_the_physics() 
 
 /// Solves `program` with its own settings; the solve must converge and pass verification.
 fn solve(program: &Program) -> MissionOutcome {
-    let config = SolveConfig::from_program(program).expect("the settings are valid");
+    let mut config = SolveConfig::from_program(program).expect("the settings are valid");
+    // These tests read the solution on the mission's own layout (and compare optima of
+    // neighbouring missions): the grid stays as written.
+    config.mesh.refine = false;
     let mut log = Vec::new();
     let outcome = solve_mission(program, &library(), &config, None, &mut log)
         .unwrap_or_else(|d| panic!("the solve could not start: {d:?}"));

@@ -18,6 +18,9 @@
 set -u
 cd "$(dirname "$0")"
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1   # deterministic MUMPS/BLAS, one thread
+# The peers solve the mission's own grid: so do we (the mesh refinement, on by default,
+# solves finer grids; its cost is benches/grid_study.rs's, docs/performance.md).
+export OCP_BENCH_SET=${OCP_BENCH_SET:-mesh.refine=false}
 ROUNDS=${ROUNDS:-3}
 METHODS=${METHODS:-"ms_rk4_ipopt ms_rk4_ipopt_lbfgs coll_ipopt"}
 CASADI=${CASADI:-3.8.2}

@@ -21,8 +21,9 @@ pub use coast_lines::{CoastLine, CoastLines, CoastLinesError};
 pub use json::{solution_from_json, solution_json, SolutionReadError};
 pub use plot::{ground_track_svg, ground_tracks, overview_svg, phase_svg, Mark, Track};
 pub use solution::{
-    ConstraintReport, ControlKnots, DisplayUnit, Kkt, KktScaled, NamedValue, NodeSeries,
-    NodeValues, OutputError, PhaseSolution, Series, Solution, StepSummary, Verification, Violation,
+    ConstraintReport, ControlKnots, DisplayUnit, Kkt, KktScaled, Mesh, MeshRound, NamedValue,
+    NodeSeries, NodeValues, OutputError, PhaseNodes, PhaseSolution, Series, Solution, StepSummary,
+    Switch, Verification, Violation,
 };
 pub use summary::summary_text;
 

@@ -95,6 +95,71 @@ pub struct Solution {
     pub kkt: Kkt,
     /// The independent check of the solution (dense re-integration and constraint evaluation).
     pub verification: Verification,
+    /// The mesh refinement's record; `None` when it did not run (`mesh.refine = false`, or the
+    /// solve sequence did not end at a KKT point).
+    pub mesh: Option<Mesh>,
+    /// Where each control changes between its bounds and the interior, and each path
+    /// constraint becomes active or inactive, on the final grid.
+    pub switching: Vec<Switch>,
+}
+
+/// The mesh refinement (docs/solver.md, "Mesh refinement").
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Mesh {
+    /// `mesh.tolerance`.
+    #[serde(with = "number")]
+    pub tolerance: f64,
+    /// The largest interval error estimate of the final grid.
+    #[serde(with = "number")]
+    pub final_error: f64,
+    /// Whether `final_error <= tolerance`.
+    pub reached: bool,
+    /// Why the refinement stopped short of the tolerance (empty when it reached it).
+    #[serde(default)]
+    pub message: String,
+    /// Round 0 is the solve on the mission's own grids.
+    pub rounds: Vec<MeshRound>,
+}
+
+/// One refinement round.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct MeshRound {
+    pub round: usize,
+    /// Shooting nodes per phase.
+    pub nodes: Vec<PhaseNodes>,
+    /// The largest interval error estimate at the round's solution, and where it is.
+    #[serde(with = "number")]
+    pub max_error: f64,
+    #[serde(default)]
+    pub worst: String,
+    /// The objective as written.
+    #[serde(with = "number")]
+    pub objective: f64,
+    pub iterations: usize,
+}
+
+/// A phase's node count in a round.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct PhaseNodes {
+    pub phase: String,
+    pub nodes: usize,
+}
+
+/// A change in the switching structure: a control leaving or reaching a bound, a path
+/// constraint becoming active or inactive.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Switch {
+    pub phase: String,
+    /// `control` or `path`.
+    pub kind: String,
+    /// The control's name, or the path constraint's label.
+    pub name: String,
+    /// Time [s].
+    #[serde(with = "number")]
+    pub time: f64,
+    /// `lower`, `upper`, `interior` (a control); `active`, `inactive` (a path constraint).
+    pub from: String,
+    pub to: String,
 }
 
 /// The first-order (KKT) residuals at the final point: the unscaled ones, each relative to
@@ -421,6 +486,16 @@ impl Solution {
             }
         };
         check(self.objective, &|| "objective".into());
+        if let Some(mesh) = &self.mesh {
+            check(mesh.final_error, &|| "mesh.final_error".into());
+            for (i, r) in mesh.rounds.iter().enumerate() {
+                check(r.max_error, &|| format!("mesh.rounds[{i}].max_error"));
+                check(r.objective, &|| format!("mesh.rounds[{i}].objective"));
+            }
+        }
+        for (i, s) in self.switching.iter().enumerate() {
+            check(s.time, &|| format!("switching[{i}].time"));
+        }
         for (i, step) in self.steps.iter().enumerate() {
             check(step.objective, &|| format!("steps[{i}].objective"));
         }
@@ -563,7 +638,7 @@ impl Solution {
 impl Serialize for Solution {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let non_finite = self.non_finite_numbers();
-        let mut doc = serializer.serialize_struct("Solution", 20)?;
+        let mut doc = serializer.serialize_struct("Solution", 22)?;
         doc.serialize_field("format_version", &SOLUTION_FORMAT_VERSION)?;
         doc.serialize_field("mission", &self.mission)?;
         doc.serialize_field("status", &self.status)?;
@@ -582,6 +657,8 @@ impl Serialize for Solution {
         doc.serialize_field("constraints", &self.constraints)?;
         doc.serialize_field("kkt", &self.kkt)?;
         doc.serialize_field("verification", &self.verification)?;
+        doc.serialize_field("mesh", &self.mesh)?;
+        doc.serialize_field("switching", &self.switching)?;
         doc.serialize_field("non_finite", &NonFiniteList(&non_finite))?;
         doc.end()
     }
@@ -621,6 +698,10 @@ struct SolutionWire {
     #[serde(default)]
     kkt: Kkt,
     verification: Verification,
+    #[serde(default)]
+    mesh: Option<Mesh>,
+    #[serde(default)]
+    switching: Vec<Switch>,
 }
 
 impl From<SolutionWire> for Solution {
@@ -656,6 +737,8 @@ impl From<SolutionWire> for Solution {
             constraints: wire.constraints,
             kkt: wire.kkt,
             verification: wire.verification,
+            mesh: wire.mesh,
+            switching: wire.switching,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! command line's `--set key=value`: the SQP settings, the integrator, the transcription layout,
 //! the verification tolerance and parameters fixed from the command line.
 //!
-//! Owns the non-`sqp.*` keys (`integrator.*`, `transcription.*`, `verify.*`); `sqp.*` keys are
+//! Owns the non-`sqp.*` keys (`integrator.*`, `transcription.*`, `verify.*`, `mesh.*`); `sqp.*` keys are
 //! passed to `SqpSettings::set`. Unknown keys are errors. Knows nothing of files or terminals.
 
 use crate::ir::{self, Program};
@@ -28,6 +28,32 @@ pub struct SolveConfig {
     pub verify_tolerance: f64,
     /// Parameters fixed with `--set name=value` (SI).
     pub fixed_params: Vec<(usize, f64)>,
+    /// `mesh.*`: the refinement after the solve (`solve::mesh`).
+    pub mesh: MeshSettings,
+}
+
+/// The `mesh.*` keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshSettings {
+    /// `mesh.refine`: default true for a mission with phases (`SolveConfig::from_program`).
+    pub refine: bool,
+    /// `mesh.tolerance`: each interval's error estimate relative to the states' nominals.
+    pub tolerance: f64,
+    /// `mesh.max_rounds`: refinement rounds after the first solve.
+    pub max_rounds: usize,
+    /// `mesh.max_nodes`: the most nodes of one phase.
+    pub max_nodes: usize,
+}
+
+impl Default for MeshSettings {
+    fn default() -> MeshSettings {
+        MeshSettings {
+            refine: false,
+            tolerance: 1e-6,
+            max_rounds: 10,
+            max_nodes: 1000,
+        }
+    }
 }
 
 impl Default for SolveConfig {
@@ -42,6 +68,7 @@ impl Default for SolveConfig {
             separable: true,
             verify_tolerance: 1e-6,
             fixed_params: Vec::new(),
+            mesh: MeshSettings::default(),
         }
     }
 }
@@ -58,6 +85,18 @@ fn number(key: &str, value: &ir::SettingValue) -> Result<f64, String> {
     match value {
         ir::SettingValue::Number(v) if v.is_finite() && *v > 0.0 => Ok(*v),
         other => Err(format!("`{key}` needs a positive number, found {other:?}")),
+    }
+}
+
+/// A whole number of at least `least`.
+fn whole(key: &str, value: &ir::SettingValue, least: usize) -> Result<usize, String> {
+    match value {
+        ir::SettingValue::Number(v) if v.fract() == 0.0 && *v >= least as f64 && *v <= 1e9 => {
+            Ok(*v as usize)
+        }
+        other => Err(format!(
+            "`{key}` needs a whole number of at least {least}, found {other:?}"
+        )),
     }
 }
 
@@ -94,6 +133,13 @@ impl SolveConfig {
                 }
             },
             "verify.tolerance" => self.verify_tolerance = number(key, value)?,
+            "mesh.refine" => match value {
+                ir::SettingValue::Bool(b) => self.mesh.refine = *b,
+                other => return Err(format!("`mesh.refine` is true or false, found {other:?}")),
+            },
+            "mesh.tolerance" => self.mesh.tolerance = number(key, value)?,
+            "mesh.max_rounds" => self.mesh.max_rounds = whole(key, value, 0)?,
+            "mesh.max_nodes" => self.mesh.max_nodes = whole(key, value, 2)?,
             _ => {
                 return Err(format!(
                     "unknown setting `{key}` (see docs/solver.md for the keys)"
@@ -116,6 +162,7 @@ impl SolveConfig {
         let mut config = SolveConfig::default();
         if !program.phases.is_empty() {
             config.sqp.hessian = HessianKind::Exact;
+            config.mesh.refine = true;
         }
         for s in &program.settings {
             config.set(&s.key, &s.value)?;

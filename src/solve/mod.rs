@@ -9,7 +9,9 @@
 //! report stage renders the `Solution`.
 
 pub mod config;
+pub mod mesh;
 pub mod solution;
+pub mod switching;
 pub mod verify;
 pub mod warm;
 
@@ -62,6 +64,8 @@ pub struct MissionOutcome {
     pub verification: VerifyReport,
     /// Total SQP iterations over all steps.
     pub iterations: usize,
+    /// The mesh refinement's record, when it ran.
+    pub mesh: Option<mesh::MeshReport>,
 }
 
 /// One `output` of the mission at the solution.
@@ -156,6 +160,7 @@ pub fn solve_mission(
     warm: Option<&WarmValues>,
     log: &mut dyn Write,
 ) -> Result<MissionOutcome, Diagnostic> {
+    let started = std::time::Instant::now();
     let sign = sign_of(program);
     let steps = solve_steps(program);
     let mut reports = Vec::new();
@@ -182,45 +187,70 @@ pub fn solve_mission(
             break;
         }
     }
-    let Some((mut shooting, mut result, mut config)) = last else {
+    let Some((mut shooting, mut result, config)) = last else {
         return Err(Diagnostic::error(
             "E1121",
             "the mission has no solve step".to_string(),
         ));
     };
     let last_step = steps.last().map(|s| s.without.clone()).unwrap_or_default();
-    let mut verification = verify_result(program, library, &config, &last_step, &result);
-    let user_rtol = config.rtol.is_some();
-    for _ in 0..MAX_TIGHTENINGS {
-        let Some(rtol) = tighter_rtol(&config, user_rtol, &result, &verification) else {
-            break;
-        };
-        let _ = writeln!(
-            log,
-            "\nverification failed at integrator.rtol {:.0e} ({}): the last step again at \
-             integrator.rtol {rtol:.0e}",
-            config.integrator_rtol(),
-            verification.message
-        );
-        // Another tolerance: `carry` does not hand on the steps the looser one chose.
-        config.rtol = Some(rtol);
-        let before = verification.max_violation;
-        let (s, r) = run_step((program, library), &config, &last_step, &mut carry, log)?;
-        iterations += r.iterations;
-        let name = steps.last().map_or("solve", |s| s.name.as_str());
-        reports.push(StepReport::of(
-            &format!("{name} (integrator.rtol {rtol:.0e})"),
-            &r,
+    let mut refined_program = None;
+    let mut mesh_report = None;
+    let mut own_grid = None;
+    if config.mesh.refine && result.status.is_success() {
+        let first = mesh::FirstRound {
+            program,
+            library,
+            config: &config,
+            without: &last_step,
             sign,
-        ));
-        (shooting, result) = (s, r);
-        verification = verify_result(program, library, &config, &last_step, &result);
-        if verification.max_violation > 0.9 * before {
-            // Not the integration's error (the node gaps the solve left, amplified along an
-            // unstable trajectory): a tighter tolerance again would not help either.
-            break;
+            iterations,
+            seconds: started.elapsed().as_secs_f64(),
+        };
+        let refined = mesh::refine(first, shooting, result, log)?;
+        iterations += refined.steps.iter().map(|s| s.iterations).sum::<usize>();
+        reports.extend(refined.steps);
+        (shooting, result) = (refined.shooting, refined.result);
+        carry.keep(&shooting, &config.integrator(), &result);
+        own_grid = refined.own_grid;
+        refined_program = Some(refined.program);
+        mesh_report = Some(refined.report);
+    }
+    let name = steps.last().map_or("solve", |s| s.name.as_str());
+    let tail = Tail {
+        library,
+        without: &last_step,
+        name,
+        sign,
+    };
+    let grids = refined_program.as_ref().unwrap_or(program);
+    let mut done = tail.verify(grids, config.clone(), (shooting, result), &mut carry, log)?;
+    if let (false, Some((own, own_result))) = (done.verification.passed, own_grid) {
+        // A finer grid has more node gaps for the single-shooting verification to add up:
+        // when the refined solution fails it, the one on the mission's own grids is tried.
+        let fine_message = done.verification.message.clone();
+        carry.keep(&own, &config.integrator(), &own_result);
+        let coarse = tail.verify(program, config.clone(), (own, own_result), &mut carry, log)?;
+        if coarse.verification.passed {
+            if let Some(report) = mesh_report.as_mut() {
+                report.message = format!(
+                    "the refined grid's solution failed the verification ({fine_message}): the \
+                     solution on the mission's own grids, which passes, is kept"
+                );
+                report.reached = false;
+                report.final_error = report.rounds.first().map_or(f64::NAN, |r| r.max_error);
+                let _ = writeln!(log, "{}", report.message);
+            }
+            iterations += done.iterations;
+            reports.append(&mut done.reports);
+            done = coarse;
+            refined_program = None;
         }
     }
+    iterations += done.iterations;
+    reports.append(&mut done.reports);
+    let (mut shooting, result, verification) = (done.shooting, done.result, done.verification);
+    let program = refined_program.as_ref().unwrap_or(program);
     let x = if result.x.iter().all(|v| v.is_finite()) {
         result.x.clone()
     } else {
@@ -237,7 +267,92 @@ pub fn solve_mission(
         outputs,
         verification,
         iterations,
+        mesh: mesh_report,
     })
+}
+
+/// What the verification of the last step needs besides the program: the library, the last
+/// step's `without` list and name, the objective's sign.
+struct Tail<'a> {
+    library: &'a BuiltinLibrary,
+    without: &'a [String],
+    name: &'a str,
+    sign: f64,
+}
+
+/// A verified solution, with the re-solves its verification took.
+struct Verified {
+    shooting: Shooting,
+    result: SqpResult,
+    verification: VerifyReport,
+    reports: Vec<StepReport>,
+    iterations: usize,
+}
+
+impl Tail<'_> {
+    /// Verifies `(shooting, result)` on `program`'s grids and, when the verification fails at
+    /// the default integrator tolerance, re-solves the last step tighter (`carry` holds the
+    /// solution's values).
+    fn verify(
+        &self,
+        program: &Program,
+        mut config: SolveConfig,
+        (mut shooting, mut result): (Shooting, SqpResult),
+        carry: &mut warm::Carry,
+        log: &mut dyn Write,
+    ) -> Result<Verified, Diagnostic> {
+        let (library, without) = (self.library, self.without);
+        let mut verification = verify_result(program, library, &config, without, &result);
+        let (mut reports, mut iterations) = (Vec::new(), 0);
+        let user_rtol = config.rtol.is_some();
+        for _ in 0..MAX_TIGHTENINGS {
+            let Some(rtol) = tighter_rtol(&config, user_rtol, &result, &verification) else {
+                break;
+            };
+            let _ = writeln!(
+                log,
+                "\nverification failed at integrator.rtol {:.0e} ({}): the last step again at \
+                 integrator.rtol {rtol:.0e}",
+                config.integrator_rtol(),
+                verification.message
+            );
+            // Another tolerance: `carry` does not hand on the steps the looser one chose.
+            config.rtol = Some(rtol);
+            let before = verification.max_violation;
+            let (s, r) = run_step((program, library), &config, without, carry, log)?;
+            iterations += r.iterations;
+            reports.push(StepReport::of(
+                &format!("{} (integrator.rtol {rtol:.0e})", self.name),
+                &r,
+                self.sign,
+            ));
+            if !r.status.is_success() && result.status.is_success() {
+                // The tighter re-solve did not end at a KKT point: the converged solution
+                // stays the answer, with its failed verification.
+                let _ = writeln!(
+                    log,
+                    "the re-solve at integrator.rtol {rtol:.0e} ended {}: the solution before \
+                     it is kept",
+                    r.status
+                );
+                break;
+            }
+            (shooting, result) = (s, r);
+            verification = verify_result(program, library, &config, without, &result);
+            if verification.max_violation > 0.9 * before {
+                // Not the integration's error (the node gaps the solve left, amplified along
+                // an unstable trajectory): a tighter tolerance again would not help either.
+                break;
+            }
+        }
+        Ok(Verified {
+            shooting,
+            result,
+            verification,
+            reports,
+            iterations,
+        })
+    }
 }
 
 /// The tighter `integrator.rtol` to re-solve with after a failed verification: only for the

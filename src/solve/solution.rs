@@ -274,6 +274,38 @@ pub fn solution(
         constraints,
         kkt: kkt_of(&outcome.result),
         verification: verification_of(&outcome.verification),
+        mesh: outcome.mesh.as_ref().map(mesh_of),
+        switching: super::switching::switching(plan, &x, &outcome.result.constraint_values),
+    }
+}
+
+/// The refinement's record for the report (without the wall times, so that the same solve
+/// writes the same document).
+fn mesh_of(m: &super::mesh::MeshReport) -> crate::report::Mesh {
+    crate::report::Mesh {
+        tolerance: m.tolerance,
+        final_error: m.final_error,
+        reached: m.reached,
+        message: m.message.clone(),
+        rounds: m
+            .rounds
+            .iter()
+            .map(|r| crate::report::MeshRound {
+                round: r.round,
+                nodes: r
+                    .nodes
+                    .iter()
+                    .map(|(phase, nodes)| crate::report::PhaseNodes {
+                        phase: phase.clone(),
+                        nodes: *nodes,
+                    })
+                    .collect(),
+                max_error: r.max_error,
+                worst: r.worst.clone(),
+                objective: r.objective,
+                iterations: r.iterations,
+            })
+            .collect(),
     }
 }
 

@@ -8,6 +8,44 @@
 use super::affine::Affine;
 use super::phase_rhs::ControlLaw;
 
+/// Where a control value sits against its bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Lower,
+    Interior,
+    Upper,
+}
+
+impl Side {
+    /// `v` against `(lo, hi)`, on a bound within a millionth of the bounds' span (of the
+    /// value's size, at least 1, when a bound is infinite). The one test of saturation for the
+    /// mesh error estimate, the refinement's switch search and the switching structure.
+    pub fn of(v: f64, (lo, hi): (f64, f64)) -> Side {
+        let span = if (hi - lo).is_finite() {
+            (hi - lo).abs()
+        } else {
+            v.abs().max(1.0)
+        };
+        let near = |b: f64| b.is_finite() && (v - b).abs() <= 1e-6 * span;
+        if near(lo) {
+            Side::Lower
+        } else if near(hi) {
+            Side::Upper
+        } else {
+            Side::Interior
+        }
+    }
+
+    /// The word of the report's switching structure.
+    pub fn word(self) -> &'static str {
+        match self {
+            Side::Lower => "lower",
+            Side::Interior => "interior",
+            Side::Upper => "upper",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
     Constant,

@@ -10,6 +10,7 @@ pub mod affine;
 pub mod assemble;
 pub mod controls;
 pub mod guess;
+pub mod interval_error;
 pub mod layout;
 pub mod model_rhs;
 pub mod phase_rhs;

@@ -389,6 +389,71 @@ impl Shooting {
         fits
     }
 
+    /// The states of phase `plan_index` at the phase times `taus` (in τ, any order) on `x`'s
+    /// trajectory: each integrated from the shooting node before it under `x`'s controls, as
+    /// the NLP integrates them. A refinement round's new nodes start there, so that its
+    /// continuity rows hold at the start as the solved ones did.
+    pub fn states_at(
+        &mut self,
+        x: &[f64],
+        plan_index: usize,
+        taus: &[f64],
+    ) -> Result<Vec<Vec<f64>>, EvalError> {
+        let p = &self.plan.phases[plan_index];
+        let nx = p.n_states;
+        let mut out = vec![Vec::new(); taus.len()];
+        let groups: Vec<&Group> = self
+            .plan
+            .groups
+            .iter()
+            .filter(|g| g.plan == plan_index && !g.terminal)
+            .collect();
+        for (gi, group) in groups.iter().enumerate() {
+            let (Some(first), Some(last)) = (group.subs.first(), group.subs.last()) else {
+                continue;
+            };
+            let closing = gi + 1 == groups.len();
+            let inside = |t: f64| t >= first.tau_a && (t < last.tau_b || closing);
+            let want: Vec<usize> = (0..taus.len())
+                .filter(|&k| out[k].is_empty() && inside(taus[k]))
+                .collect();
+            if want.is_empty() {
+                continue;
+            }
+            let params: Vec<f64> = group.params.iter().map(|a| a.eval(x)).collect();
+            let mut state = vec![0.0; nx + p.n_quadratures];
+            state[..nx].copy_from_slice(&x[group.x_var..group.x_var + nx]);
+            let w = &mut self.work[plan_index];
+            for sub in &group.subs {
+                let mut here: Vec<usize> = want
+                    .iter()
+                    .copied()
+                    .filter(|&k| taus[k] >= sub.tau_a && taus[k] <= sub.tau_b)
+                    .filter(|&k| out[k].is_empty())
+                    .collect();
+                here.sort_by(|&a, &b| taus[a].total_cmp(&taus[b]));
+                for &k in here.iter().filter(|&&k| taus[k] <= sub.tau_a) {
+                    out[k] = state[..nx].to_vec();
+                }
+                let later: Vec<usize> = here.into_iter().filter(|&k| taus[k] > sub.tau_a).collect();
+                let times: Vec<f64> = later.iter().map(|&k| taus[k]).collect();
+                w.rhs.set_controls(&sub.laws);
+                let request =
+                    sub_request(sub, &state, &params, &times, SensitivityMode::StatesOnly);
+                w.integrator
+                    .integrate(&mut w.rhs, &request, &mut w.output)
+                    .map_err(|e| integrate_error(&self.plan, group, x, e))?;
+                for (j, &k) in later.iter().enumerate() {
+                    if let Some(s) = w.output.output_state(j) {
+                        out[k] = s[..nx].to_vec();
+                    }
+                }
+                state.copy_from_slice(w.output.x_end());
+            }
+        }
+        Ok(out)
+    }
+
     /// The node states of group `gi`'s trajectory at its output times, integrating with the
     /// current settings (states only): (τ, state) pairs, for reports.
     pub fn trajectory(

@@ -499,7 +499,11 @@ impl Assembler<'_> {
             let s = (0..subs.len())
                 .find(|&s| tau <= subs[s].tau_b + TAU_EPS)
                 .unwrap_or(subs.len() - 1);
-            subs[s].outputs.push(tau);
+            // A control breakpoint within TAU_EPS before the point: the point is that
+            // sub-interval's end (the integrator takes no output time beyond it).
+            subs[s]
+                .outputs
+                .push(tau.clamp(subs[s].tau_a, subs[s].tau_b));
             let here = ctx
                 .point_rows
                 .iter()

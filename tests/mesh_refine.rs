@@ -1,0 +1,175 @@
+//! Mesh refinement (issue 21) from coarse grids: each classic mission with its grid lines
+//! replaced by a coarse one, solved as a user runs it (refinement on by default), must reach
+//! its published optimum, converged and verified, on a grid the refinement grew.
+//!
+//! Published values and their sources are in each mission's header comment (and
+//! docs/sources.md); the tolerances are the issue's.
+
+use ocp::sqp::SqpStatus;
+use ocp::{MissionOutcome, Session};
+use std::path::Path;
+
+/// `path` with each `(from, to)` replaced (each must occur), checked and solved.
+fn solve_coarse(path: &str, edits: &[(&str, &str)], extra: &[&str]) -> MissionOutcome {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    let mut text = std::fs::read_to_string(&root).expect("the mission file is in the repository");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{path} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let mut session = Session::new(ocp::FsWorld::default());
+    let mission = match session.check_source(&root, &text) {
+        Ok(m) => m,
+        Err(d) => panic!("{path} (coarse) does not check: {d:?}"),
+    };
+    let mut config = session.config(&mission).expect("the settings check");
+    for set in extra {
+        config
+            .set_from_text(&mission.program, set)
+            .expect("a valid setting");
+    }
+    match session.solve(&mission, &config, None, &mut std::io::sink()) {
+        Ok(o) => o,
+        Err(d) => panic!("{path} (coarse) does not transcribe: {d:?}"),
+    }
+}
+
+/// Converged, verified, refined (more nodes than it started with), within `tolerance` of
+/// `published`.
+fn assert_refined_to(outcome: &MissionOutcome, published: f64, tolerance: f64) {
+    let mesh = outcome.mesh.as_ref().expect("refinement is on by default");
+    let summary = format!(
+        "status {}, objective {:.10}, verification {}, mesh rounds {:?}, {}",
+        outcome.result.status,
+        outcome.objective,
+        outcome.verification.message,
+        mesh.rounds
+            .iter()
+            .map(|r| (r.nodes.iter().map(|n| n.1).sum::<usize>(), r.max_error))
+            .collect::<Vec<_>>(),
+        mesh.message
+    );
+    assert_eq!(outcome.result.status, SqpStatus::Converged, "{summary}");
+    assert!(outcome.verification.passed, "{summary}");
+    let first: usize = mesh.rounds[0].nodes.iter().map(|n| n.1).sum();
+    let last: usize = mesh
+        .rounds
+        .last()
+        .map_or(0, |r| r.nodes.iter().map(|n| n.1).sum());
+    assert!(mesh.rounds.len() >= 2 && last > first, "{summary}");
+    let error = ((outcome.objective - published) / published).abs();
+    assert!(
+        error <= tolerance,
+        "{summary}: published {published}, relative error {error:.2e} > {tolerance:.0e}"
+    );
+}
+
+#[test]
+fn goddard_from_20_intervals_reaches_its_singular_arc_optimum() {
+    let outcome = solve_coarse(
+        "models/classic/goddard.ocp",
+        &[("nodes 100", "nodes 20"), ("constant 100", "constant 20")],
+        &[],
+    );
+    assert_refined_to(&outcome, 1.01283, 1e-5);
+}
+
+/// The exact optimum of the Meditch lander (bang-bang: free fall, then full thrust until
+/// v = 0), by shooting on the switching time: t_s = 0.2392591, m(t_f) = 0.3953543640
+/// (docs/results.md, "Mesh refinement"; dymos publishes 0.3953 to 1e-4, PSOPT J = 1.4204).
+const MOON_LANDER_EXACT: f64 = 0.395_354_364_0;
+const MOON_LANDER_SWITCH: f64 = 0.239_259_1;
+
+#[test]
+fn moon_lander_from_10_intervals_finds_its_switch() {
+    let outcome = solve_coarse(
+        "models/classic/moon_lander.ocp",
+        &[("nodes 50", "nodes 10"), ("constant 50", "constant 10")],
+        &[],
+    );
+    assert_refined_to(&outcome, MOON_LANDER_EXACT, 1e-6);
+    // The thrust's switch off its lower bound, located on the refined grid.
+    let switches = ocp::solve::switching::switching(
+        outcome.shooting.plan(),
+        &outcome.result.x,
+        &outcome.result.constraint_values,
+    );
+    let on = switches
+        .iter()
+        .find(|s| s.name == "T" && s.from == "lower")
+        .expect("the thrust leaves its lower bound");
+    assert!(
+        (on.time - MOON_LANDER_SWITCH).abs() <= 1e-4,
+        "switch at {} s, exact {MOON_LANDER_SWITCH} s",
+        on.time
+    );
+}
+
+#[test]
+fn brachistochrone_from_10_intervals_is_exact_on_its_own_grid() {
+    // Its optimal angle is linear in time, so a linear control is exact: the estimate is at
+    // the integrator's level on the first grid and no round is needed.
+    let outcome = solve_coarse(
+        "models/classic/brachistochrone.ocp",
+        &[("nodes 40", "nodes 10"), ("linear 40", "linear 10")],
+        &[],
+    );
+    let mesh = outcome.mesh.as_ref().expect("refinement is on by default");
+    assert!(mesh.reached && mesh.rounds.len() == 1, "{mesh:?}");
+    let error = ((outcome.objective - 0.824759143) / 0.824759143).abs();
+    assert!(error <= 1e-7, "objective {:.12}", outcome.objective);
+}
+
+#[test]
+fn orbit_raising_from_20_intervals_reaches_the_published_radius() {
+    let outcome = solve_coarse(
+        "models/classic/orbit_raising.ocp",
+        &[("nodes 150", "nodes 20"), ("constant 150", "constant 20")],
+        &[],
+    );
+    assert_refined_to(&outcome, 1.5252777, 2e-6);
+}
+
+#[test]
+fn delta3_from_its_coarsest_grid() {
+    let outcome = solve_coarse(
+        "models/classic/delta3.ocp",
+        &[("nodes 20", "nodes 5"), ("nodes 40", "nodes 10")],
+        &[],
+    );
+    assert_refined_to(&outcome, 7529.712, 1e-4);
+}
+
+#[test]
+fn without_refinement_the_coarse_grid_stays_and_misses_the_optimum() {
+    let outcome = solve_coarse(
+        "models/classic/moon_lander.ocp",
+        &[("nodes 50", "nodes 10"), ("constant 50", "constant 10")],
+        &["mesh.refine=false"],
+    );
+    assert!(outcome.mesh.is_none());
+    assert_eq!(outcome.result.status, SqpStatus::Converged);
+    let error = ((outcome.objective - MOON_LANDER_EXACT) / MOON_LANDER_EXACT).abs();
+    assert!(error > 1e-4, "objective {:.10}", outcome.objective);
+}
+
+/// The coarse fixed-step RK4 grid of tests/failures/verification_failure.ocp (which keeps its
+/// grid and exits 4): with refinement on, the estimate finds the integration error on the
+/// first grid and the refined grid's solution passes the verification.
+#[test]
+fn refinement_finds_an_integration_error_the_verification_would_have_failed() {
+    let outcome = solve_coarse(
+        "tests/failures/verification_failure.ocp",
+        &[("  mesh.refine = false\n", "")],
+        &[],
+    );
+    let mesh = outcome.mesh.as_ref().expect("refinement is on");
+    assert!(mesh.rounds[0].worst.contains("(integration)"), "{mesh:?}");
+    assert!(mesh.rounds[0].max_error > 1e-2, "{mesh:?}");
+    assert!(
+        outcome.verification.passed,
+        "{}",
+        outcome.verification.message
+    );
+    assert_eq!(outcome.result.status, SqpStatus::Converged);
+}
