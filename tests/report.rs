@@ -860,3 +860,49 @@ fn linear_controls_are_drawn_from_their_dense_series() {
     // Five dense points, not the four corners of the staircase.
     assert_eq!(control_line.matches(',').count(), 5, "{control_line}");
 }
+
+/// The mesh refinement and the switching structure in the terminal summary, and in the JSON
+/// document and back.
+#[test]
+fn the_summary_and_the_document_show_the_mesh_and_the_switches() {
+    let mut solution = sample();
+    let round = |round: usize, nodes: usize, max_error: f64| ocp::report::MeshRound {
+        round,
+        nodes: vec![ocp::report::PhaseNodes {
+            phase: "descent".into(),
+            nodes,
+        }],
+        max_error,
+        worst: "phase descent, tau 0.1000..0.2000, v (control)".into(),
+        objective: 0.3953,
+        iterations: 3,
+    };
+    solution.mesh = Some(ocp::report::Mesh {
+        tolerance: 1e-6,
+        final_error: 6.5e-7,
+        reached: true,
+        message: String::new(),
+        rounds: vec![round(0, 11, 9.6e-3), round(1, 16, 6.5e-7)],
+    });
+    solution.switching = vec![ocp::report::Switch {
+        phase: "descent".into(),
+        kind: "control".into(),
+        name: "T".into(),
+        time: 0.2392591,
+        from: "lower".into(),
+        to: "upper".into(),
+    }];
+    let text = summary_text(&solution);
+    assert!(
+        text.contains("mesh: 1 refinement rounds, 11 -> 16 nodes, largest error estimate 6.5e-7 (tolerance 1e-6), within the tolerance"),
+        "{text}"
+    );
+    assert!(
+        text.contains("descent  control  T     0.239259 s  lower  upper"),
+        "{text}"
+    );
+    let back = ocp::report::solution_from_json(&ocp::report::solution_json(&solution))
+        .expect("the document reads back");
+    assert_eq!(back.mesh, solution.mesh);
+    assert_eq!(back.switching, solution.switching);
+}

@@ -19,6 +19,7 @@ pub fn summary_text(solution: &Solution) -> String {
     let mut out = String::new();
     header(&mut out, solution);
     steps(&mut out, solution);
+    mesh(&mut out, solution);
     phases(&mut out, solution);
     final_states(&mut out, solution);
     constraints(&mut out, solution);
@@ -29,6 +30,58 @@ pub fn summary_text(solution: &Solution) -> String {
     verification(&mut out, solution);
     non_finite(&mut out, solution);
     out
+}
+
+/// The mesh refinement in one line and the switching structure, when there is one.
+fn mesh(out: &mut String, solution: &Solution) {
+    if let Some(m) = &solution.mesh {
+        let nodes = |k: usize| -> usize {
+            m.rounds
+                .get(k)
+                .map_or(0, |r| r.nodes.iter().map(|n| n.nodes).sum())
+        };
+        let last = m.rounds.len().saturating_sub(1);
+        let verdict = if m.reached {
+            "within the tolerance".to_string()
+        } else {
+            format!("stopped short: {}", m.message)
+        };
+        let _ = writeln!(
+            out,
+            "\nmesh: {last} refinement rounds, {} -> {} nodes, largest error estimate {} \
+             (tolerance {}), {verdict}",
+            nodes(0),
+            nodes(last),
+            readable_number(m.final_error),
+            readable_number(m.tolerance)
+        );
+    }
+    if solution.switching.is_empty() {
+        return;
+    }
+    out.push_str("\nswitching structure\n");
+    let mut table = Table::new(
+        &["phase", "kind", "name", "time", "from", "to"],
+        &[
+            Align::Left,
+            Align::Left,
+            Align::Left,
+            Align::Right,
+            Align::Left,
+            Align::Left,
+        ],
+    );
+    for s in &solution.switching {
+        table.row(vec![
+            s.phase.clone(),
+            s.kind.clone(),
+            s.name.clone(),
+            with_unit(s.time, "s"),
+            s.from.clone(),
+            s.to.clone(),
+        ]);
+    }
+    table.render(out, "  ");
 }
 
 /// A number for people: six significant digits, trailing zeros dropped, thousands grouped
