@@ -434,8 +434,18 @@ impl Checker<'_> {
             format!("cannot find `{}` in this scope", name.name),
         )
         .with_primary(name.span, "not found");
+        // A typo of any name; failing that, an abbreviation or extension of a local name
+        // (`mass` for the state `m`), with the states and controls in scope listed.
+        let locals = ctx.locals.iter().map(|l| l.name.as_str());
         if let Some(s) = suggest::closest(&name.name, candidates.iter().map(String::as_str)) {
             diag = diag.with_help(format!("did you mean `{s}`?"));
+        } else {
+            if let Some(note) = variables_in_scope(ctx) {
+                diag = diag.with_note(note);
+            }
+            if let Some(s) = suggest::closest_or_prefix(&name.name, locals) {
+                diag = diag.with_help(format!("did you mean `{s}`?"));
+            }
         }
         self.report(diag);
     }
@@ -768,4 +778,31 @@ pub(crate) fn cmp_op(op: ast::CmpOp) -> ir::CmpOp {
         ast::CmpOp::Gt => ir::CmpOp::Gt,
         ast::CmpOp::Ge => ir::CmpOp::Ge,
     }
+}
+
+/// "in scope here: states `h`, `v`, `m`; control `T`", for an unresolved name where a model's
+/// variables are in scope.
+fn variables_in_scope(ctx: &Ctx) -> Option<String> {
+    let list = |want: fn(&Local) -> bool| -> Vec<String> {
+        ctx.locals
+            .iter()
+            .filter(|l| want(&l.local))
+            .map(|l| format!("`{}`", l.name))
+            .collect()
+    };
+    let states = list(|l| matches!(l, Local::State(_)));
+    let controls = list(|l| matches!(l, Local::Control(_)));
+    let part = |v: &[String], one: &str, many: &str| match v.len() {
+        0 => None,
+        1 => Some(format!("{one} {}", v[0])),
+        _ => Some(format!("{many} {}", v.join(", "))),
+    };
+    let parts: Vec<String> = [
+        part(&states, "state", "states"),
+        part(&controls, "control", "controls"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    (!parts.is_empty()).then(|| format!("in scope here: {}", parts.join("; ")))
 }

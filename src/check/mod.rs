@@ -132,7 +132,7 @@ pub(crate) enum Symbol {
 }
 
 impl Symbol {
-    fn kind_name(self) -> &'static str {
+    pub(crate) fn kind_name(self) -> &'static str {
         match self {
             Symbol::Const(_) => "a constant",
             Symbol::Fn(_) => "a function",

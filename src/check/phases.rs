@@ -21,6 +21,14 @@ fn uniform(n: usize) -> Vec<f64> {
     (0..=n).map(|k| k as f64 / n as f64).collect()
 }
 
+/// What sets a model variable in a phase: the targets of E0506.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum SetTarget {
+    Guess,
+    Initial,
+    Jump,
+}
+
 impl Checker<'_> {
     /// Resolves the model of every phase (before any phase body is checked, so that
     /// `P.end.x` works in any order).
@@ -367,23 +375,73 @@ impl Checker<'_> {
         }
     }
 
-    fn not_a_state(&mut self, name: &ast::Ident, m: &ir::Model, what: &str) {
+    /// E0506: `name` is set by `target` (a guess, an `initial` fixing, a jump) but is not
+    /// what the target sets; the message says what the name is (a let, a constant...).
+    pub(crate) fn not_a_state(
+        &mut self,
+        name: &ast::Ident,
+        m: &ir::Model,
+        module: ModuleId,
+        target: SetTarget,
+    ) {
+        let (action, sets, with_controls) = match target {
+            SetTarget::Guess => ("a guess", "sets a state or a control", true),
+            SetTarget::Initial => ("`initial`", "fixes a state (`x = v`)", false),
+            SetTarget::Jump => ("a jump", "sets a state", false),
+        };
+        let of_model = |what: &str| format!("{what} of model `{}`", m.name);
+        let n = &name.name;
+        let what = if m.controls.iter().any(|c| c.name == *n) {
+            Some(of_model("a control"))
+        } else if m.lets.iter().any(|l| l.name == *n) {
+            Some(of_model("a let"))
+        } else if m.args.iter().any(|a| a.name == *n) {
+            Some(of_model("an argument"))
+        } else {
+            self.modules[module]
+                .scope
+                .get(&name.name)
+                .map(|(sym, _)| sym.kind_name().to_string())
+        };
+        let message = match &what {
+            Some(what) => format!("`{}` is {what}; {action} {sets}", name.name),
+            None => format!(
+                "model `{}` has no state{} `{}`; {action} {sets}",
+                m.name,
+                if with_controls { " or control" } else { "" },
+                name.name
+            ),
+        };
+        let label = match &what {
+            Some(what) => what.split(" of model").next().unwrap_or("").to_string(),
+            None => "not in the model".to_string(),
+        };
         let names: Vec<&str> = m
             .states
             .iter()
             .map(|s| s.name.as_str())
-            .chain(m.controls.iter().map(|c| c.name.as_str()))
+            .chain(
+                m.controls
+                    .iter()
+                    .filter(|_| with_controls)
+                    .map(|c| c.name.as_str()),
+            )
             .collect();
-        let mut diag = Diagnostic::error(
-            "E0506",
-            format!(
-                "`{}` is not a state of model `{}` and cannot be {what}",
-                name.name, m.name
-            ),
-        )
-        .with_primary(name.span, "not a state");
-        if let Some(s) = suggest::closest(&name.name, names.into_iter()) {
+        let mut diag = Diagnostic::error("E0506", message).with_primary(name.span, label);
+        if let Some(s) = suggest::closest_or_prefix(&name.name, names.iter().copied()) {
             diag = diag.with_help(format!("did you mean `{s}`?"));
+        } else if !names.is_empty() {
+            let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+            diag = diag.with_help(format!(
+                "the {} of model `{}`: {}",
+                if with_controls {
+                    "states and controls"
+                } else {
+                    "states"
+                },
+                m.name,
+                list.join(", ")
+            ));
         }
         self.report(diag);
     }
@@ -515,7 +573,7 @@ impl Checker<'_> {
         let mut set_states = vec![false; m.states.len()];
         for j in jumps {
             let Some(si) = m.states.iter().position(|s| s.name == j.name.name) else {
-                self.not_a_state(&j.name, m, "set by a jump");
+                self.not_a_state(&j.name, m, module, SetTarget::Jump);
                 continue;
             };
             if j.op != ast::JumpOp::Set && !pm.states.iter().any(|s| s.name == j.name.name) {

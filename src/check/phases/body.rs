@@ -8,7 +8,7 @@
 
 use super::super::expr::{Ctx, Ty, UnitOf};
 use super::super::{suggest, Checker, ModuleId};
-use super::{uniform, DEFAULT_NODES};
+use super::{uniform, SetTarget, DEFAULT_NODES};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim};
 use crate::syntax::ast;
@@ -224,7 +224,7 @@ impl Checker<'_> {
                         );
                         body.phase.initial_fixed.push((i, e));
                     }
-                    None => self.not_a_state(name, m, "fixed in `initial`"),
+                    None => self.not_a_state(name, m, scope.module, SetTarget::Initial),
                 }
             } else if let Some(ic) = self.constraint(c, &scope.event_ctx, "an initial constraint") {
                 body.initial.push(ic);
@@ -438,7 +438,7 @@ impl Checker<'_> {
                         span: name.span,
                     });
                 }
-                None => self.not_a_state(name, m, "guessed (guesses are for states and controls)"),
+                None => self.not_a_state(name, m, scope.module, SetTarget::Guess),
             }
         }
     }
