@@ -246,7 +246,7 @@ impl Checker<'_> {
         let Some(kind) = settings::find(&s.key).map(|k| k.kind) else {
             let mut diag = Diagnostic::error("E0803", format!("unknown setting `{}`", s.key))
                 .with_primary(s.key_span, "not a setting");
-            diag = match suggest::closest(&s.key, settings::KEYS.iter().map(|k| k.key)) {
+            diag = match suggest_setting(&s.key) {
                 Some(k) => diag.with_help(format!("did you mean `{k}`?")),
                 None => diag.with_help("the settings are listed in docs/solver.md"),
             };
@@ -338,4 +338,17 @@ impl Checker<'_> {
             span: s.key_span,
         })
     }
+}
+
+/// The setting key meant by an unknown `key`: a typo (`sqp.tolerence`), an abbreviation
+/// (`sqp.max_iter`), or a key without its group (`max_iterations`).
+pub(crate) fn suggest_setting(key: &str) -> Option<&'static str> {
+    let keys = settings::KEYS.iter().map(|k| k.key);
+    suggest::closest_or_prefix(key, keys.clone()).or_else(|| {
+        fn last(k: &str) -> &str {
+            k.rsplit('.').next().unwrap_or(k)
+        }
+        let name = suggest::closest_or_prefix(last(key), keys.clone().map(last))?;
+        keys.clone().find(|k| last(k) == name)
+    })
 }

@@ -17,6 +17,20 @@ mod suggest;
 mod tables;
 mod units;
 
+/// For an unknown `--set KEY=...` key (neither a setting nor a parameter of `program`), the
+/// setting or parameter meant; `None` for a known key or when nothing is close.
+pub fn suggest_set_key(key: &str, program: &ir::Program) -> Option<String> {
+    if crate::settings::find(key).is_some() || program.params.iter().any(|p| p.name == key) {
+        return None;
+    }
+    mission::suggest_setting(key)
+        .map(str::to_string)
+        .or_else(|| {
+            suggest::closest_or_prefix(key, program.params.iter().map(|p| p.name.as_str()))
+                .map(str::to_string)
+        })
+}
+
 use crate::diag::{Diagnostic, Diagnostics, FileId, SourceMap, Span};
 use crate::ir::{self, Program};
 use crate::syntax::{self, ast};

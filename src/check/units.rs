@@ -85,7 +85,7 @@ pub fn evaluate(unit: &Unit) -> Result<(f64, Dim), Vec<Diagnostic>> {
             None => {
                 let mut diag = Diagnostic::error("E0302", format!("unknown unit `{}`", name.name))
                     .with_primary(name.span, "not a known unit");
-                if let Some(s) = super::suggest::closest(&name.name, all_names()) {
+                if let Some(s) = suggest_unit(&name.name) {
                     diag = diag.with_help(format!("did you mean `{s}`?"));
                 } else {
                     diag = diag.with_help("units are SI names with prefixes (`km`, `kN`) and `deg`, `h`, `ft`...; see docs/language.md §1");
@@ -129,6 +129,79 @@ pub(crate) fn unit_text(u: &Unit) -> String {
     } else {
         format!("{top}/{}", den.join("/"))
     }
+}
+
+/// Names of units written out or abbreviated as elsewhere, with the unit this language
+/// spells: `sec` is `s`, `meter` is `m`, `hr` is `h`.
+const ALIASES: &[(&str, &str)] = &[
+    ("sec", "s"),
+    ("secs", "s"),
+    ("second", "s"),
+    ("seconds", "s"),
+    ("meter", "m"),
+    ("meters", "m"),
+    ("metre", "m"),
+    ("metres", "m"),
+    ("kilometer", "km"),
+    ("kilometers", "km"),
+    ("kilometre", "km"),
+    ("kilometres", "km"),
+    ("kilogram", "kg"),
+    ("kilograms", "kg"),
+    ("kgs", "kg"),
+    ("gram", "g"),
+    ("grams", "g"),
+    ("tonne", "t"),
+    ("tonnes", "t"),
+    ("ton", "t"),
+    ("hr", "h"),
+    ("hrs", "h"),
+    ("hour", "h"),
+    ("hours", "h"),
+    ("mins", "min"),
+    ("minute", "min"),
+    ("minutes", "min"),
+    ("days", "day"),
+    ("degree", "deg"),
+    ("degrees", "deg"),
+    ("degs", "deg"),
+    ("radian", "rad"),
+    ("radians", "rad"),
+    ("rads", "rad"),
+    ("newton", "N"),
+    ("newtons", "N"),
+    ("kilonewton", "kN"),
+    ("watt", "W"),
+    ("watts", "W"),
+    ("joule", "J"),
+    ("joules", "J"),
+    ("pascal", "Pa"),
+    ("feet", "ft"),
+    ("foot", "ft"),
+    ("lb", "lbm"),
+    ("lbs", "lbm"),
+];
+
+/// The unit meant by an unknown unit name: a written-out or abbreviated name (`sec`), the
+/// name in another case (`KM`), or a close typo.
+pub(crate) fn suggest_unit(name: &str) -> Option<String> {
+    if let Some((_, unit)) = ALIASES.iter().find(|(a, _)| a.eq_ignore_ascii_case(name)) {
+        return Some(unit.to_string());
+    }
+    let lower = name.to_lowercase();
+    if let Some(n) = all_names().find(|n| n.to_lowercase() == lower) {
+        return Some(n.to_string());
+    }
+    // A prefixed unit in another case: `Km`, `KG` (kg is plain).
+    for (p, _) in PREFIXES {
+        for n in PREFIXABLE.iter().map(|(n, _, _)| *n) {
+            let full = format!("{p}{n}");
+            if full.to_lowercase() == lower {
+                return Some(full);
+            }
+        }
+    }
+    super::suggest::closest(name, all_names()).map(str::to_string)
 }
 
 #[cfg(test)]

@@ -74,7 +74,7 @@ pub fn run_solve(args: SolveArgs) -> i32 {
         }
     };
     for s in &args.set {
-        if let Err(m) = config.set_from_text(&mission.program, s) {
+        if let Err(m) = session.apply_set(&mission, &mut config, s) {
             eprintln!("error: {m}");
             return EXIT_USAGE;
         }

@@ -115,6 +115,24 @@ impl Session {
         SolveConfig::from_program(&mission.program)
     }
 
+    /// Applies a command-line `KEY=VALUE` (a setting, or a parameter to fix) to `config`, as
+    /// [`SolveConfig::set_from_text`] does; the message for an unknown key names the setting or
+    /// parameter meant when one is close (`sqp.max_iter` → `sqp.max_iterations`).
+    pub fn apply_set(
+        &self,
+        mission: &Mission,
+        config: &mut SolveConfig,
+        text: &str,
+    ) -> Result<(), String> {
+        config.set_from_text(&mission.program, text).map_err(|m| {
+            let key = text.split_once('=').map_or(text, |(k, _)| k).trim();
+            match crate::check::suggest_set_key(key, &mission.program) {
+                Some(s) => format!("{m}; did you mean `{s}`?"),
+                None => m,
+            }
+        })
+    }
+
     /// The mission transcribed with every constraint in, as the first solve step sees it.
     pub fn transcribe(
         &self,
