@@ -204,7 +204,7 @@ pub fn from_pest(file: FileId, text: &str, error: &Error<Rule>) -> Diagnostic {
                     .with_help("a call has no space before `(`: write `f(x)`; a product needs `*`");
             }
             if expected.contains(&"`}`") && keyword_at(text, pos).is_some_and(starts_item) {
-                if let Some(open) = innermost_open_brace(text, pos) {
+                if let Some(open) = super::hints::innermost_open(text, pos, b'{', b'}') {
                     diag = diag
                         .with_secondary(Span::new(file, open..open + 1), "this `{` is not closed")
                         .with_help("add the missing `}` before the next item");
@@ -217,7 +217,14 @@ pub fn from_pest(file: FileId, text: &str, error: &Error<Rule>) -> Diagnostic {
                     ));
                 }
             }
-            diag
+            let found = super::hints::Found {
+                file,
+                text,
+                pos,
+                expected: &expected,
+                item: expected.contains(&ITEM),
+            };
+            super::hints::add_hints(diag, &found)
         }
         ErrorVariant::CustomError { message } => {
             Diagnostic::error("E0101", message.clone()).with_primary(span, "here")
@@ -320,53 +327,7 @@ const KEYWORDS: &[&str] = &[
 ];
 
 fn starts_item(word: &str) -> bool {
-    matches!(
-        word,
-        "import"
-            | "include"
-            | "const"
-            | "fn"
-            | "table"
-            | "model"
-            | "param"
-            | "phase"
-            | "branch"
-            | "minimize"
-            | "maximize"
-            | "constraints"
-            | "output"
-            | "settings"
-            | "solve"
-    )
-}
-
-/// The byte offset of the innermost `{` still open at `pos` (comments and strings skipped).
-fn innermost_open_brace(text: &str, pos: usize) -> Option<usize> {
-    let bytes = text.as_bytes();
-    let mut open = Vec::new();
-    let mut i = 0;
-    while i < pos.min(bytes.len()) {
-        match bytes[i] {
-            b'/' if bytes.get(i + 1) == Some(&b'/') => {
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'"' => {
-                i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'{' => open.push(i),
-            b'}' => {
-                open.pop();
-            }
-            _ => {}
-        }
-        i += 1;
-    }
-    open.pop()
+    super::hints::ITEM_KEYWORDS.contains(&word)
 }
 
 fn keyword_at(text: &str, pos: usize) -> Option<&'static str> {

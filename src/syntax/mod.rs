@@ -9,6 +9,7 @@ pub mod ast;
 mod build;
 mod depth;
 mod errors;
+mod hints;
 
 pub use depth::MAX_NESTING;
 
