@@ -11,14 +11,14 @@ use crate::ir::{self, Dim, Local};
 use crate::syntax::ast;
 
 impl Checker<'_> {
-    /// The SI factor and dimension of an optional unit (dimensionless without one); `None`
-    /// after reporting an unknown unit.
+    /// The SI factor and dimension of an optional unit (dimensionless without one); after
+    /// reporting an unknown unit, the suggested unit's (`units::recovered`), or `None`.
     pub(crate) fn unit_of(&mut self, unit: Option<&ast::Unit>) -> Option<(f64, Dim)> {
         self.declared_unit(unit).map(|u| (u.unit.factor, u.dim))
     }
 
-    /// An optional declared unit with its text (SI and dimensionless without one); `None`
-    /// after reporting an unknown unit.
+    /// An optional declared unit with its text (SI and dimensionless without one); after
+    /// reporting an unknown unit, the suggested unit's (`units::recovered`), or `None`.
     pub(crate) fn declared_unit(&mut self, unit: Option<&ast::Unit>) -> Option<UnitOf> {
         match unit {
             None => Some(UnitOf {
@@ -34,8 +34,15 @@ impl Checker<'_> {
                     dim,
                 }),
                 Err(ds) => {
+                    // Reported; the declaration goes on in the unit suggested, if any.
                     self.diags.extend(ds);
-                    None
+                    units::recovered(u).map(|(factor, dim)| UnitOf {
+                        unit: ir::DeclaredUnit {
+                            text: units::unit_text(u),
+                            factor,
+                        },
+                        dim,
+                    })
                 }
             },
         }

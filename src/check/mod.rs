@@ -85,13 +85,43 @@ fn check_text(
     let mut checker = Checker::new(world, sources);
     let file = checker.sources.add(name, text);
     let root = checker.load_module(origin, file);
-    checker.check_all(root);
+    // A file that could not be read or parsed leaves its items undefined: checking the rest
+    // would report each use of them as one more error after the cause.
+    if !checker
+        .diags
+        .iter()
+        .any(|d| d.is_error() && is_load_failure(d.code))
+    {
+        checker.check_all(root);
+    }
     let Checker { diags, program, .. } = checker;
     if diags.iter().any(|d| d.is_error()) {
         Err(diags)
     } else {
         Ok((program, diags))
     }
+}
+
+/// Whether `code` says that a file (the mission, an import or an include) could not be read
+/// or parsed.
+fn is_load_failure(code: &str) -> bool {
+    matches!(
+        code,
+        "E0101"
+            | "E0102"
+            | "E0103"
+            | "E0104"
+            | "E0105"
+            | "E0203"
+            | "E0205"
+            | "E0901"
+            | "E0902"
+            | "E0903"
+            | "E0904"
+            | "E0905"
+            | "E0906"
+            | "E0907"
+    )
 }
 
 /// Where a module's file lives: on disk, or inside the stdlib (path relative to `stdlib/`).

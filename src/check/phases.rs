@@ -89,11 +89,12 @@ impl Checker<'_> {
         &mut self,
         phases: &[&ast::PhaseDecl],
     ) -> Vec<Option<(ir::PhaseId, ir::LinkKind, Span)>> {
-        let index: HashMap<&str, usize> = phases
-            .iter()
-            .enumerate()
-            .map(|(i, p)| (p.name.name.as_str(), i))
-            .collect();
+        // A name defined twice (E0202, reported already) means its first phase: links to it
+        // then add no follow-on errors (a cycle through the second definition).
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        for (i, p) in phases.iter().enumerate() {
+            index.entry(p.name.name.as_str()).or_insert(i);
+        }
         let names: Vec<&str> = phases.iter().map(|p| p.name.name.as_str()).collect();
         let mut preds = vec![None; phases.len()];
         let mut after_successor: HashMap<usize, Span> = HashMap::new();
@@ -175,9 +176,10 @@ impl Checker<'_> {
                 }
             }
         }
-        // Cycles: walk up from every phase; a walk longer than the phase count loops.
+        // Cycles: walk up from every phase; a walk longer than the phase count loops. A
+        // phase defined twice is not walked from: only the first of the names is linked to.
         let mut in_cycle = vec![false; phases.len()];
-        for start in 0..phases.len() {
+        for start in (0..phases.len()).filter(|&i| index.get(names[i]) == Some(&i)) {
             let mut cur = start;
             let mut steps = 0;
             while let Some((p, _, _)) = preds[cur] {

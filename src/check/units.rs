@@ -101,6 +101,22 @@ pub fn evaluate(unit: &Unit) -> Result<(f64, Dim), Vec<Diagnostic>> {
     }
 }
 
+/// The SI factor and dimension of a unit expression with an unknown name, read as if each
+/// unknown name were the unit suggested for it (`m/sec` as `m/s`); `None` when a name has no
+/// suggestion. What the checker goes on with after E0302, so that the uses of a quantity
+/// declared in the misspelled unit add no errors of their own.
+pub fn recovered(unit: &Unit) -> Option<(f64, Dim)> {
+    let mut factor = 1.0f64;
+    let mut dim = Dim::NONE;
+    for f in &unit.factors {
+        let Some(name) = &f.name else { continue };
+        let (uf, ud) = lookup(&name.name).or_else(|| lookup(&suggest_unit(&name.name)?))?;
+        factor *= uf.powi(f.power);
+        dim = dim.times(ud.powi(f.power));
+    }
+    Some((factor, dim))
+}
+
 /// The unit as written, without brackets: `km`, `m/s^2`.
 pub(crate) fn unit_text(u: &Unit) -> String {
     let mut num = Vec::new();

@@ -18,6 +18,13 @@ use std::collections::HashMap;
 struct ModelCheck {
     ok: bool,
     seen: HashMap<String, Span>,
+    /// The dimension of each state's derivative as written (`None` where it failed), and
+    /// the derivative's span: what a state declared without a unit would be.
+    der_dims: Vec<Option<(Dim, Span)>>,
+    /// Dimensions for states declared without a unit, inferred from their derivatives.
+    inferred: HashMap<String, Dim>,
+    /// The states' names in order.
+    seen_states: Vec<String>,
 }
 
 impl ModelCheck {
@@ -49,12 +56,71 @@ struct Declared<'a> {
 
 impl Checker<'_> {
     /// Checks model `id` into `program.models[id]`.
+    ///
+    /// A state declared without a unit is dimensionless; when the model then has errors and
+    /// such a state's derivative has a dimension (`der h = v` with `v` in `m/s`), the missing
+    /// unit is the likely cause: it is reported alone, first, and the model is checked again
+    /// with the state in the unit its derivative implies, so that every use of the state does
+    /// not add one more error.
     pub(crate) fn check_model(&mut self, id: ir::ModelId) {
+        let before = self.diags.len();
+        let first = self.check_model_pass(id, HashMap::new());
+        if !self.diags[before..].iter().any(Diagnostic::is_error) {
+            return;
+        }
+        let decl = self.models[id].decl.clone();
+        let mut causes = Vec::new();
+        let mut inferred = HashMap::new();
+        let unitless = decl.body.iter().filter_map(|stmt| match stmt {
+            ast::ModelStmt::State(s) if s.unit.is_none() => Some(s),
+            _ => None,
+        });
+        for s in unitless {
+            let Some(k) = first.seen_states.iter().position(|n| *n == s.name.name) else {
+                continue;
+            };
+            let Some((der_dim, der_span)) = first.der_dims.get(k).copied().flatten() else {
+                continue;
+            };
+            let dim = der_dim.times(Dim::TIME);
+            if dim.is_none() {
+                continue;
+            }
+            causes.push(
+                Diagnostic::error(
+                    "E0306",
+                    format!(
+                        "state `{}` has no unit, but its derivative is {}",
+                        s.name.name,
+                        der_dim.describe()
+                    ),
+                )
+                .with_primary(s.name.span, "declared without a unit (dimensionless)")
+                .with_secondary(der_span, format!("this is {}", der_dim.describe()))
+                .with_help(format!("declare its unit: `state {} [{dim}]`", s.name.name)),
+            );
+            inferred.insert(s.name.name.clone(), dim);
+        }
+        if causes.is_empty() {
+            return;
+        }
+        self.diags.truncate(before);
+        self.diags.extend(causes);
+        self.check_model_pass(id, inferred);
+        self.models[id].ok = false;
+    }
+
+    /// One check of model `id` into `program.models[id]`, with `inferred` dimensions for
+    /// states declared without a unit.
+    fn check_model_pass(&mut self, id: ir::ModelId, inferred: HashMap<String, Dim>) -> ModelCheck {
         let decl = self.models[id].decl.clone();
         let module = self.models[id].module;
         let mut mc = ModelCheck {
             ok: true,
             seen: HashMap::new(),
+            der_dims: Vec::new(),
+            inferred,
+            seen_states: Vec::new(),
         };
         let args = self.model_args(&mut mc, module, &decl);
         let mut ctx = Ctx::new(module, "a model");
@@ -105,6 +171,7 @@ impl Checker<'_> {
             span: decl.name.span,
         };
         self.models[id].ok = mc.ok;
+        mc
     }
 
     /// The arguments: defaults may use constants and parameters.
@@ -161,10 +228,20 @@ impl Checker<'_> {
             match stmt {
                 ast::ModelStmt::State(s) => {
                     mc.ok &= mc.fresh(self, &s.name);
-                    let unit = self.declared_unit(s.unit.as_ref()).unwrap_or_else(|| {
-                        mc.ok = false;
-                        dimensionless()
-                    });
+                    let unit = match mc.inferred.get(&s.name.name) {
+                        Some(&dim) => UnitOf {
+                            unit: ir::DeclaredUnit {
+                                text: dim.to_string(),
+                                factor: 1.0,
+                            },
+                            dim,
+                        },
+                        None => self.declared_unit(s.unit.as_ref()).unwrap_or_else(|| {
+                            mc.ok = false;
+                            dimensionless()
+                        }),
+                    };
+                    mc.seen_states.push(s.name.name.clone());
                     states.push((s, unit));
                 }
                 ast::ModelStmt::Control(c) => {
@@ -300,6 +377,7 @@ impl Checker<'_> {
     ) -> Vec<Option<(ir::Expr, Span)>> {
         let ir_states = declared.states;
         let mut ders: Vec<Option<(ir::Expr, Span)>> = vec![None; ir_states.len()];
+        mc.der_dims = vec![None; ir_states.len()];
         for stmt in &decl.body {
             if let ast::ModelStmt::Der { name, value, span } = stmt {
                 let (e, ty) = self.num_expr(value, ctx);
@@ -339,6 +417,9 @@ impl Checker<'_> {
                     );
                     mc.ok = false;
                     continue;
+                }
+                if let Ty::Num(d) = ty {
+                    mc.der_dims[idx] = Some((d, value.span));
                 }
                 let want = ir_states[idx].dim.per(Dim::TIME);
                 if ty != Ty::Error && !ty.fits(want) {
