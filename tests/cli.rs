@@ -55,3 +55,71 @@ fn a_missing_file_exits_1_with_e0904() {
     assert_eq!(code, 1);
     assert!(stderr.contains("error[E0904]"), "{stderr}");
 }
+
+#[test]
+fn check_json_prints_the_diagnostics_of_every_file() {
+    let (code, stdout, _) = ocp(&[
+        "check",
+        "--json",
+        "tests/ui/e0301_add_length_speed.ocp",
+        "models/classic/goddard.ocp",
+    ]);
+    assert_eq!(code, 1, "errors still exit 1 with --json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&stdout).expect("stdout is exactly one JSON document");
+    assert_eq!(doc["status"], "compile_error");
+    let files = doc["files"].as_array().expect("files");
+    assert_eq!(files.len(), 2);
+    assert_eq!(files[0]["status"], "compile_error");
+    assert_eq!(files[1]["status"], "ok");
+    let d = &files[0]["diagnostics"][0];
+    assert_eq!(d["code"], "E0301");
+    assert_eq!(d["severity"], "error");
+    assert_eq!(d["file"], "tests/ui/e0301_add_length_speed.ocp");
+    assert_eq!(
+        (d["line"].as_u64(), d["column"].as_u64()),
+        (Some(3), Some(17))
+    );
+    assert!(d["message"]
+        .as_str()
+        .unwrap_or("")
+        .starts_with("dimension mismatch"));
+    assert!(d["labels"].as_array().is_some_and(|l| l.len() == 2), "{d}");
+    assert!(d["help"].is_string(), "{d}");
+    assert!(d["notes"].is_array(), "{d}");
+    let (code, stdout, _) = ocp(&["check", "--json", "models/classic/goddard.ocp"]);
+    assert_eq!(code, 0);
+    let doc: serde_json::Value = serde_json::from_str(&stdout).expect("one JSON document");
+    assert_eq!(doc["status"], "ok");
+}
+
+#[test]
+fn solve_json_on_a_compile_error_prints_the_diagnostics() {
+    let (code, stdout, stderr) = ocp(&["solve", "--json", "tests/ui/e0302_unknown_unit.ocp"]);
+    assert_eq!(code, 1, "compile errors exit 1 (docs/errors.md)");
+    assert!(stderr.contains("error[E0302]"), "{stderr}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&stdout).expect("stdout is exactly one JSON document");
+    assert_eq!(doc["status"], "compile_error");
+    assert_eq!(doc["mission"], "tests/ui/e0302_unknown_unit.ocp");
+    assert_eq!(doc["errors"].as_u64(), Some(1));
+    let d = &doc["diagnostics"][0];
+    assert_eq!(d["code"], "E0302");
+    assert!(d["line"].is_u64() && d["column"].is_u64(), "{d}");
+    assert_eq!(d["labels"][0]["primary"], true);
+}
+
+#[test]
+fn set_with_a_misspelled_key_suggests_the_setting() {
+    let (code, _, stderr) = ocp(&[
+        "solve",
+        "models/classic/goddard.ocp",
+        "--set",
+        "sqp.max_iter=3",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("did you mean `sqp.max_iterations`?"),
+        "{stderr}"
+    );
+}

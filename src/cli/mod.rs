@@ -40,6 +40,10 @@ enum Command {
         /// Also print an intermediate form: `tape` prints each model's right-hand-side tape.
         #[arg(long, value_parser = ["tape"])]
         emit: Option<String>,
+        /// Print one JSON document on stdout: each file's status and diagnostics
+        /// (docs/solution-format.md, "Diagnostics").
+        #[arg(long)]
+        json: bool,
     },
     /// Solve a mission: compile, simulate the guess, run its solve steps, verify, report.
     Solve {
@@ -153,40 +157,75 @@ pub(crate) fn main() -> i32 {
                 EXIT_USAGE
             }
         },
-        Command::Check { files, emit } => {
-            let mut code = EXIT_OK;
-            for file in &files {
-                // One session per file: each file's diagnostics show its own sources only.
-                let mut session = Session::from_env();
-                match session.check(file) {
-                    Ok(mission) => {
-                        if !mission.warnings.is_empty() {
-                            render(session.sources(), &mission.warnings);
-                        }
-                        println!(
-                            "{}: ok ({})",
-                            file.display(),
-                            ocp::session::program_summary(&mission.program)
-                        );
-                        if emit.as_deref() == Some("tape") && !print_model_tapes(&session, &mission)
-                        {
-                            code = EXIT_ERRORS;
-                        }
-                    }
-                    Err(diags) => {
-                        code = EXIT_ERRORS;
-                        render(session.sources(), &diags);
-                        let n = diags.iter().filter(|d| d.is_error()).count();
-                        eprintln!(
-                            "{}: {} error{}",
-                            file.display(),
-                            n,
-                            if n == 1 { "" } else { "s" }
-                        );
-                    }
+        Command::Check { files, emit, json } => run_check(&files, emit.as_deref(), json),
+    }
+}
+
+/// `ocp check`: each file in its own session; the summary line (or, with `--json`, one
+/// document with every file's diagnostics on stdout); exit 1 if any file has errors.
+fn run_check(files: &[PathBuf], emit: Option<&str>, json: bool) -> i32 {
+    let mut code = EXIT_OK;
+    let mut documents = Vec::new();
+    for file in files {
+        // One session per file: each file's diagnostics show its own sources only.
+        let mut session = Session::from_env();
+        let shown = file.display().to_string();
+        match session.check(file) {
+            Ok(mission) => {
+                if !mission.warnings.is_empty() {
+                    render(session.sources(), &mission.warnings);
+                }
+                if json {
+                    documents.push(diag::diagnostics_document(
+                        &shown,
+                        "ok",
+                        session.sources(),
+                        &mission.warnings,
+                    ));
+                } else {
+                    println!(
+                        "{shown}: ok ({})",
+                        ocp::session::program_summary(&mission.program)
+                    );
+                }
+                if emit == Some("tape") && !print_model_tapes(&session, &mission) {
+                    code = EXIT_ERRORS;
                 }
             }
-            code
+            Err(diags) => {
+                code = EXIT_ERRORS;
+                render(session.sources(), &diags);
+                let n = diags.iter().filter(|d| d.is_error()).count();
+                eprintln!("{shown}: {n} error{}", if n == 1 { "" } else { "s" });
+                if json {
+                    documents.push(diag::diagnostics_document(
+                        &shown,
+                        "compile_error",
+                        session.sources(),
+                        &diags,
+                    ));
+                }
+            }
         }
     }
+    if json {
+        let status = if code == EXIT_OK {
+            "ok"
+        } else {
+            "compile_error"
+        };
+        let doc = serde_json::json!({
+            "format_version": 1,
+            "status": status,
+            "files": documents,
+        });
+        print_json(&doc);
+    }
+    code
+}
+
+/// One JSON document on stdout, two-space indented, with a final newline.
+pub(crate) fn print_json(doc: &serde_json::Value) {
+    // Serialising a `Value` cannot fail (its keys are strings); an empty line is the fallback.
+    println!("{}", serde_json::to_string_pretty(doc).unwrap_or_default());
 }

@@ -45,8 +45,9 @@ pub struct SolveArgs {
     pub set: Vec<String>,
 }
 
-/// Checks `file`; renders its warnings, or its errors and returns `None`.
-fn compile(session: &mut Session, file: &Path) -> Option<Mission> {
+/// Checks `file`; renders its warnings, or its errors and returns `None` (with `json`, the
+/// errors also go to stdout as a `compile_error` document).
+fn compile(session: &mut Session, file: &Path, json: bool) -> Option<Mission> {
     match session.check(file) {
         Ok(mission) => {
             if !mission.warnings.is_empty() {
@@ -56,14 +57,33 @@ fn compile(session: &mut Session, file: &Path) -> Option<Mission> {
         }
         Err(diags) => {
             render(session.sources(), &diags);
+            if json {
+                print_diagnostics(session, file, "compile_error", &diags);
+            }
             None
         }
     }
 }
 
+/// A mission that did not get to a solution, as one JSON document on stdout.
+fn print_diagnostics(
+    session: &Session,
+    file: &Path,
+    status: &str,
+    diags: &[ocp::diag::Diagnostic],
+) {
+    let shown = file.display().to_string();
+    super::print_json(&ocp::diag::diagnostics_document(
+        &shown,
+        status,
+        session.sources(),
+        diags,
+    ));
+}
+
 pub fn run_solve(args: SolveArgs) -> i32 {
     let mut session = Session::from_env();
-    let Some(mission) = compile(&mut session, &args.file) else {
+    let Some(mission) = compile(&mut session, &args.file, args.json) else {
         return EXIT_ERRORS;
     };
     let mut config = match session.config(&mission) {
@@ -100,7 +120,10 @@ pub fn run_solve(args: SolveArgs) -> i32 {
     let mut outcome = match outcome {
         Ok(o) => o,
         Err(d) => {
-            render(session.sources(), &[d]);
+            render(session.sources(), std::slice::from_ref(&d));
+            if args.json {
+                print_diagnostics(&session, &args.file, "transcription_error", &[d]);
+            }
             return EXIT_ERRORS;
         }
     };
@@ -157,7 +180,7 @@ fn read_warm_start(
 /// state; with `--out DIR`, one CSV per phase.
 pub fn run_simulate(file: &Path, out: Option<&Path>) -> i32 {
     let mut session = Session::from_env();
-    let Some(mission) = compile(&mut session, file) else {
+    let Some(mission) = compile(&mut session, file, false) else {
         return EXIT_ERRORS;
     };
     let phases = match session.simulate(&mission) {

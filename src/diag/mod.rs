@@ -3,12 +3,15 @@
 //! Owns `Span` (a `Copy` byte range in one source file), `SourceMap` (the loaded files), and
 //! `Diagnostic` (code, message, labelled spans, notes, a `help:` line), and `EvalError`, the run-time
 //! evaluation error of every evaluating stage, and `suggest`, the "did you mean" edit distance. Every stage returns
-//! diagnostics as values; only `render` turns them into text, with codespan-reporting.
+//! diagnostics as values; only `render` turns them into text, with codespan-reporting (and
+//! `json` into the JSON of `--json`).
 //! This module knows nothing of the language: it never inspects source text itself.
 
+mod json;
 mod render;
 pub mod suggest;
 
+pub use json::{diagnostic_json, diagnostics_document};
 pub use render::{render_plain, render_to};
 
 use std::ops::Range;
