@@ -65,7 +65,16 @@ pub use world::{FsWorld, MemoryWorld, World};
 
 /// Every error and warning code that `ocp explain` knows, in order (`E0101`, ...).
 pub fn error_codes() -> impl Iterator<Item = &'static str> {
-    check::explain::CODES.iter().map(|(code, _, _)| *code)
+    check::explain::CODES.iter().map(|c| c.code)
+}
+
+/// The wrong and the fixed example of a code's explanation (`ocp explain CODE`), for the
+/// tests that check that each wrong example gives its code.
+pub fn error_examples(code: &str) -> Option<(&'static str, &'static str)> {
+    check::explain::CODES
+        .iter()
+        .find(|c| c.code == code)
+        .map(|c| (c.wrong, c.fixed))
 }
 
 /// The long explanation of an error code (`E0301`) or a setting key (`sqp.tolerance`), as

@@ -67,7 +67,10 @@ fn ui_corpus() {
         "these ui files check clean, but every ui file must give a diagnostic: {clean:?}"
     );
     // E0907 (file too large) is covered by tests/hostile.rs.
+    // Codes from E1000 on are the lowering's, the transcription's and the solver's, not
+    // the checker's (tests/explain.rs covers their examples).
     let missing: Vec<&str> = ocp::error_codes()
+        .filter(|c| c[1..] < *"1000")
         .filter(|c| !codes_seen.contains(c) && *c != "E0907")
         .collect();
     assert!(missing.is_empty(), "codes without a ui test: {missing:?}");

@@ -4,6 +4,7 @@
 
 mod output;
 mod solve;
+mod wrap;
 
 use clap::{Parser, Subcommand};
 use codespan_reporting::term::termcolor::{ColorChoice, StandardStream};
@@ -146,7 +147,7 @@ pub(crate) fn main() -> i32 {
         Command::Simulate { file, out } => solve::run_simulate(&file, out.as_deref()),
         Command::Explain { code } => match ocp::explain(&code) {
             Some(text) => {
-                print!("{text}");
+                print!("{}", wrap::wrap(&text, wrap::width()));
                 EXIT_OK
             }
             None => {
