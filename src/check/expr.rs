@@ -714,8 +714,15 @@ impl Checker<'_> {
                             ),
                         )
                         .with_primary(var.span, "not in the phase's model");
-                        if let Some(s) = suggest::closest(&var.name, names.into_iter()) {
+                        if let Some(s) = suggest::closest_or_prefix(&var.name, names.into_iter()) {
                             diag = diag.with_help(format!("did you mean `{s}`?"));
+                        }
+                        let phase_ctx = Ctx {
+                            locals: locals.clone(),
+                            ..Ctx::new(ctx.module, "a phase")
+                        };
+                        if let Some(note) = variables_in_scope(&phase_ctx) {
+                            diag = diag.with_note(note.replace("in scope here", "in the phase's model"));
                         }
                         self.report(diag);
                         error_expr(span)

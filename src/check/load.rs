@@ -12,14 +12,17 @@ pub fn read(world: &dyn World, path: &Path, at: Span) -> Result<String, Diagnost
     let bytes =
         match world.read(path) {
             Ok(bytes) => bytes,
-            Err(ReadError::NotFound) => return Err(located(
-                Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
-                at,
-                "no such file",
-            )
-            .with_help(
-                "check the path; relative imports are resolved from the importing file's folder",
-            )),
+            Err(ReadError::NotFound) => {
+                let d = located(
+                    Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
+                    at,
+                    "no such file",
+                );
+                return Err(match similar_file(world, path) {
+                    Some(name) => d.with_help(format!("did you mean `{name}`? (a file in the same folder)")),
+                    None => d.with_help("check the path; relative imports are resolved from the importing file's folder"),
+                });
+            }
             Err(ReadError::Directory) => {
                 return Err(located(
                     Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
@@ -100,4 +103,12 @@ fn located(diag: Diagnostic, at: Span, label: &str) -> Diagnostic {
     } else {
         diag.with_primary(at, label)
     }
+}
+
+/// A file beside the missing `path` whose name is close to its name (`dual_gto_comon.ocp` →
+/// `dual_gto_common.ocp`).
+fn similar_file(world: &dyn World, path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let names = world.file_names(path.parent()?);
+    crate::diag::suggest::closest(name, names.iter().map(String::as_str)).map(str::to_string)
 }

@@ -1,5 +1,6 @@
 //! Hints for syntax errors: what a writer used to another language typed (`**` for `^`, `,`
-//! between statements, `#` comments, `and` for `&&`), a misspelled keyword (`maximise`), and
+//! between statements, `:=`, `#` comments, `and` for `&&`), an interval without its comma, a
+//! misspelled keyword (`maximise`), and
 //! brackets left open across a line (the error then points at the `[` or `(`, not at the next
 //! line's first word).
 
@@ -75,6 +76,17 @@ pub(super) fn add_hints(diag: Diagnostic, f: &Found) -> Diagnostic {
         return diag.with_help(
             "statements in a block are separated by newlines or `;`, not `,`: `{ h = 1 [m]; v = 0 [m/s] }`",
         );
+    }
+    if rest.starts_with(":=") {
+        return diag.with_help("a value is given with `=`, not `:=`");
+    }
+    if f.expects("`,`")
+        && rest.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '.')
+        && innermost_open(f.text, f.pos, b'[', b']')
+            .and_then(|at| f.text.get(at..f.pos))
+            .is_some_and(|between| !between.contains('\n'))
+    {
+        return diag.with_help("the two bounds of an interval are separated by `,`: `[lo, hi]`");
     }
     if rest.starts_with('#') {
         return diag.with_help("comments start with `//`");

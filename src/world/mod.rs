@@ -42,6 +42,11 @@ pub trait World: Send + Sync {
     fn stdlib(&self, relative: &str) -> Option<io::Result<Vec<u8>>>;
     /// The names of the stdlib's modules (for "did you mean").
     fn stdlib_modules(&self) -> Vec<String>;
+    /// The names of the files in a folder (for "did you mean" when a file is missing); none
+    /// by default.
+    fn file_names(&self, _dir: &Path) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 /// The disk, and the stdlib embedded in the binary or in a directory.
@@ -76,6 +81,20 @@ impl World for FsWorld {
             return Err(ReadError::TooLarge(meta.len()));
         }
         std::fs::read(path).map_err(ReadError::Io)
+    }
+
+    fn file_names(&self, dir: &Path) -> Vec<String> {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| e.file_name().into_string().ok())
+            .collect()
     }
 
     fn stdlib(&self, relative: &str) -> Option<io::Result<Vec<u8>>> {
@@ -119,6 +138,17 @@ impl World for MemoryWorld {
             Some(bytes) => Ok(bytes.clone()),
             None => self.below.read(path),
         }
+    }
+
+    fn file_names(&self, dir: &Path) -> Vec<String> {
+        let mut names = self.below.file_names(dir);
+        names.extend(
+            self.files
+                .keys()
+                .filter(|p| p.parent() == Some(dir))
+                .filter_map(|p| p.file_name()?.to_str().map(str::to_string)),
+        );
+        names
     }
 
     fn stdlib(&self, relative: &str) -> Option<io::Result<Vec<u8>>> {
