@@ -123,3 +123,34 @@ fn set_with_a_misspelled_key_suggests_the_setting() {
         "{stderr}"
     );
 }
+
+#[test]
+fn explain_knows_every_code_with_examples_wrapped_to_the_terminal() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ocp"))
+        .args(["explain", "E1110"])
+        .env("COLUMNS", "50")
+        .output()
+        .expect("the ocp binary runs");
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("E1110: the guess could not be simulated\n"),
+        "{text}"
+    );
+    assert!(text.contains("\nWrong:\n\n    model m {\n"), "{text}");
+    assert!(text.contains("\nFixed:\n\n"), "{text}");
+    for line in text.lines().filter(|l| !l.starts_with(' ')) {
+        assert!(
+            line.chars().count() <= 50,
+            "longer than 50 columns: {line:?}"
+        );
+    }
+    for code in ocp::error_codes() {
+        let (code_out, stdout, _) = ocp(&["explain", code]);
+        assert_eq!(code_out, 0, "{code}");
+        assert!(
+            stdout.contains("Wrong:") && stdout.contains("Fixed:"),
+            "{code}"
+        );
+    }
+}

@@ -1,6 +1,8 @@
 //! The malformed-mission corpus: every `tests/ui/*.ocp` is checked and its plain-text
 //! diagnostics are snapshotted together with the source (`tests/ui/snapshots/`). Each file
-//! must fail to check (or, for a warning's code, check with that warning), and every error code of `ocp explain` must appear in some snapshot.
+//! must fail to check (or, for a warning's code, check with that warning), a file named after a
+//! code (`e0302_...`) must report that code first (the cause comes first), and every checker
+//! code of `ocp explain` must appear in some snapshot.
 
 use ocp::world::StdlibSource;
 use ocp::{FsWorld, Session};
@@ -25,6 +27,7 @@ fn ui_corpus() {
     assert!(files.len() >= 40, "the corpus has {} files", files.len());
     let mut codes_seen = BTreeSet::new();
     let mut clean = Vec::new();
+    let mut wrong_first = Vec::new();
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path("ui/snapshots");
     settings.set_prepend_module_to_snapshot(false);
@@ -41,6 +44,22 @@ fn ui_corpus() {
             };
             for d in &diags {
                 codes_seen.insert(d.code);
+            }
+            // A file named after a code (`e0302_...`) must report that code first: the first
+            // error (or, for a warning's file, the first warning) is the cause.
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let named = stem.get(..5).filter(|c| {
+                c.starts_with(['e', 'w']) && c[1..].bytes().all(|b| b.is_ascii_digit())
+            });
+            if let Some(named) = named {
+                let warning = named.starts_with('w');
+                let first = diags
+                    .iter()
+                    .find(|d| d.is_error() != warning)
+                    .map(|d| d.code.to_ascii_lowercase());
+                if first.as_deref() != Some(named) {
+                    wrong_first.push(format!("{stem}: first {first:?}"));
+                }
             }
             // Control bytes (the binary test file) are shown escaped so snapshots stay text.
             let source: String = String::from_utf8_lossy(&std::fs::read(path).unwrap_or_default())
@@ -62,6 +81,10 @@ fn ui_corpus() {
             insta::assert_snapshot!(name, format!("{source}\n---\n{rendered}"));
         }
     });
+    assert!(
+        wrong_first.is_empty(),
+        "these ui files do not report the code they are named after first: {wrong_first:?}"
+    );
     assert!(
         clean.is_empty(),
         "these ui files check clean, but every ui file must give a diagnostic: {clean:?}"

@@ -722,7 +722,8 @@ impl Checker<'_> {
                             ..Ctx::new(ctx.module, "a phase")
                         };
                         if let Some(note) = variables_in_scope(&phase_ctx) {
-                            diag = diag.with_note(note.replace("in scope here", "in the phase's model"));
+                            diag = diag
+                                .with_note(note.replace("in scope here", "in the phase's model"));
                         }
                         self.report(diag);
                         error_expr(span)

@@ -9,44 +9,43 @@ use std::path::Path;
 /// for a file named on the command line.
 pub fn read(world: &dyn World, path: &Path, at: Span) -> Result<String, Diagnostic> {
     let shown = path.display();
-    let bytes =
-        match world.read(path) {
-            Ok(bytes) => bytes,
-            Err(ReadError::NotFound) => {
-                let d = located(
-                    Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
-                    at,
-                    "no such file",
-                );
-                return Err(match similar_file(world, path) {
+    let bytes = match world.read(path) {
+        Ok(bytes) => bytes,
+        Err(ReadError::NotFound) => {
+            let d = located(
+                Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
+                at,
+                "no such file",
+            );
+            return Err(match similar_file(world, path) {
                     Some(name) => d.with_help(format!("did you mean `{name}`? (a file in the same folder)")),
                     None => d.with_help("check the path; relative imports are resolved from the importing file's folder"),
                 });
-            }
-            Err(ReadError::Directory) => {
-                return Err(located(
-                    Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
-                    at,
-                    "a directory",
-                )
-                .with_help("name a `.ocp` file"))
-            }
-            Err(ReadError::TooLarge(len)) => {
-                return Err(located(
-                    Diagnostic::error("E0907", format!("`{shown}` is too large ({len} bytes)")),
-                    at,
-                    "too large",
-                )
-                .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")))
-            }
-            Err(ReadError::Io(e)) => {
-                return Err(located(
-                    Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
-                    at,
-                    "cannot be read",
-                ))
-            }
-        };
+        }
+        Err(ReadError::Directory) => {
+            return Err(located(
+                Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
+                at,
+                "a directory",
+            )
+            .with_help("name a `.ocp` file"))
+        }
+        Err(ReadError::TooLarge(len)) => {
+            return Err(located(
+                Diagnostic::error("E0907", format!("`{shown}` is too large ({len} bytes)")),
+                at,
+                "too large",
+            )
+            .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")))
+        }
+        Err(ReadError::Io(e)) => {
+            return Err(located(
+                Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
+                at,
+                "cannot be read",
+            ))
+        }
+    };
     decode(&shown.to_string(), bytes, at)
 }
 
