@@ -82,6 +82,9 @@ pub(crate) struct Ctx {
     pub place: &'static str,
     /// The model whose states and controls the locals are (in a phase or its blocks).
     pub model: Option<ir::ModelId>,
+    /// Locals whose definition failed (a let with an error): their uses are errors already
+    /// reported, not dimensionless values that would add errors of their own.
+    pub failed: Vec<Local>,
 }
 
 impl Ctx {
@@ -96,6 +99,7 @@ impl Ctx {
             forbidden: Vec::new(),
             place,
             model: None,
+            failed: Vec::new(),
         }
     }
 
@@ -436,7 +440,11 @@ impl Checker<'_> {
         .with_primary(name.span, "not found");
         // A typo of any name; failing that, an abbreviation or extension of a local name
         // (`mass` for the state `m`), with the states and controls in scope listed.
-        let locals = ctx.locals.iter().map(|l| l.name.as_str());
+        let locals = ctx
+            .locals
+            .iter()
+            .map(|l| l.name.as_str())
+            .chain(ctx.time.then_some("t"));
         if let Some(s) = suggest::closest(&name.name, candidates.iter().map(String::as_str)) {
             diag = diag.with_help(format!("did you mean `{s}`?"));
         } else {
@@ -455,6 +463,9 @@ impl Checker<'_> {
         let first = &path.parts[0];
         if path.parts.len() == 1 {
             if let Some(l) = ctx.locals.iter().rev().find(|l| l.name == first.name) {
+                if ctx.failed.contains(&l.local) {
+                    return error_expr(span);
+                }
                 let ty = Ty::Num(l.dim);
                 return (ir_expr(ExprKind::Local(l.local), ty, span), ty);
             }

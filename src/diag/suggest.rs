@@ -58,11 +58,13 @@ pub fn closest_or_prefix<'a>(
         .filter(|c| *c != name && lower.chars().count() >= 3)
         .filter(|c| c.to_lowercase().starts_with(&lower))
         .min_by_key(|c| c.len());
+    // A candidate the name starts with as written wins over one it starts with in another
+    // case (`time` is `t` before `T`); the longest wins among each.
     extended.or_else(|| {
         candidates
             .filter(|c| *c != name && !c.is_empty())
             .filter(|c| lower.starts_with(&c.to_lowercase()))
-            .max_by_key(|c| c.len())
+            .max_by_key(|c| (name.starts_with(*c), c.len()))
     })
 }
 
@@ -109,5 +111,10 @@ mod tests {
         );
         assert_eq!(closest_or_prefix("velocity", ["h", "m"].into_iter()), None);
         assert_eq!(closest_or_prefix("sec", ["s", "m"].into_iter()), Some("s"));
+        assert_eq!(closest_or_prefix("time", ["T", "t"].into_iter()), Some("t"));
+        assert_eq!(
+            closest_or_prefix("thrust", ["T", "h"].into_iter()),
+            Some("T")
+        );
     }
 }

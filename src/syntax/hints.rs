@@ -77,6 +77,25 @@ pub(super) fn add_hints(diag: Diagnostic, f: &Found) -> Diagnostic {
             "statements in a block are separated by newlines or `;`, not `,`: `{ h = 1 [m]; v = 0 [m/s] }`",
         );
     }
+    if rest.starts_with('=') {
+        let before = f.before().trim_end();
+        if let Some(word) = ["nodes", "path_points"]
+            .iter()
+            .find(|w| before.ends_with(*w))
+        {
+            return diag.with_help(format!(
+                "the count follows `{word}` without `=`: `{word} 20`"
+            ));
+        }
+    }
+    if f.expects("`:`") {
+        let line = f.before().rsplit('\n').next().unwrap_or("").trim_start();
+        if let Some(kw) = ["phase", "branch"].iter().find(|k| line.starts_with(*k)) {
+            return diag.with_help(format!(
+                "a {kw} names its model after `:`: `{kw} NAME: MODEL {{ ... }}`"
+            ));
+        }
+    }
     if rest.starts_with(":=") {
         return diag.with_help("a value is given with `=`, not `:=`");
     }

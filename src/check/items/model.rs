@@ -7,7 +7,7 @@
 //! the snapshot tests hold that order, so the steps must not be reordered.
 
 use super::super::expr::{error_expr, Ctx, LocalName, Ty, UnitOf};
-use super::super::{Checker, ModuleId};
+use super::super::{suggest, Checker, ModuleId};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim, Local};
 use crate::syntax::ast;
@@ -25,6 +25,9 @@ struct ModelCheck {
     inferred: HashMap<String, Dim>,
     /// The states' names in order.
     seen_states: Vec<String>,
+    /// States that a `der` of an unknown name was taken to mean (`der mass` for `m`): their
+    /// missing derivative is that error, not another.
+    claimed: Vec<usize>,
 }
 
 impl ModelCheck {
@@ -121,6 +124,7 @@ impl Checker<'_> {
             der_dims: Vec::new(),
             inferred,
             seen_states: Vec::new(),
+            claimed: Vec::new(),
         };
         let args = self.model_args(&mut mc, module, &decl);
         let mut ctx = Ctx::new(module, "a model");
@@ -352,6 +356,9 @@ impl Checker<'_> {
                 mc.ok &= mc.fresh(self, &l.name);
                 let (e, ty) = self.num_expr(&l.value, ctx);
                 mc.ok &= ty != Ty::Error;
+                if ty == Ty::Error {
+                    ctx.failed.push(Local::ModelLet(lets.len()));
+                }
                 ctx.locals.push(LocalName {
                     name: l.name.name.clone(),
                     local: Local::ModelLet(lets.len()),
@@ -391,16 +398,30 @@ impl Checker<'_> {
                     } else {
                         "not defined in this model"
                     };
+                    let meant = (what == "not defined in this model")
+                        .then(|| {
+                            let names = ir_states.iter().map(|s| s.name.as_str());
+                            suggest::closest_or_prefix(&name.name, names)
+                        })
+                        .flatten()
+                        .and_then(|s| ir_states.iter().position(|x| x.name == s));
+                    let help = match meant {
+                        Some(k) => {
+                            mc.claimed.push(k);
+                            format!("did you mean `der {}`?", ir_states[k].name)
+                        }
+                        None => format!(
+                            "declare it with `state {} [unit]`, or remove this derivative",
+                            name.name
+                        ),
+                    };
                     self.report(
                         Diagnostic::error(
                             "E0503",
                             format!("`der {}`: `{}` is not a state", name.name, name.name),
                         )
                         .with_primary(name.span, what)
-                        .with_help(format!(
-                            "declare it with `state {} [unit]`, or remove this derivative",
-                            name.name
-                        )),
+                        .with_help(help),
                     );
                     mc.ok = false;
                     continue;
@@ -454,6 +475,9 @@ impl Checker<'_> {
         for (i, d) in ders.into_iter().enumerate() {
             match d {
                 Some((e, _)) => ir_ders.push(e),
+                None if mc.claimed.contains(&i) => {
+                    ir_ders.push(error_expr(ir_states[i].span).0);
+                }
                 None => {
                     self.report(
                         Diagnostic::error(
