@@ -85,6 +85,8 @@ pub(crate) struct Ctx {
     /// Locals whose definition failed (a let with an error): their uses are errors already
     /// reported, not dimensionless values that would add errors of their own.
     pub failed: Vec<Local>,
+    /// Lets defined further down (not yet in scope), to say so when one is used too early.
+    pub later: Vec<(String, Span)>,
 }
 
 impl Ctx {
@@ -100,6 +102,7 @@ impl Ctx {
             place,
             model: None,
             failed: Vec::new(),
+            later: Vec::new(),
         }
     }
 
@@ -438,6 +441,16 @@ impl Checker<'_> {
             format!("cannot find `{}` in this scope", name.name),
         )
         .with_primary(name.span, "not found");
+        if let Some((_, at)) = ctx.later.iter().find(|(n, _)| *n == name.name) {
+            self.report(
+                diag.with_secondary(*at, "defined here, further down")
+                    .with_help(format!(
+                        "lets are defined in order: move `let {}` above its first use",
+                        name.name
+                    )),
+            );
+            return;
+        }
         // A typo of any name; failing that, an abbreviation or extension of a local name
         // (`mass` for the state `m`), with the states and controls in scope listed.
         let locals = ctx
@@ -742,10 +755,31 @@ impl Checker<'_> {
                 }
             }
             _ => {
+                // `ascent.h` for a variable `h` of the phase's model: the point is missing.
+                let var =
+                    member.filter(|m| {
+                        parts.len() == 2
+                            && self.phase_models.get(phase).copied().flatten().is_some_and(
+                                |model| self.model_locals(model).iter().any(|l| l.name == *m),
+                            )
+                    });
+                let help = match var {
+                    Some(v) => format!(
+                        "did you mean `{0}.end.{v}` (or `{0}.start.{v}`)?",
+                        parts[0].name
+                    ),
+                    None => "phase values are `P.start.NAME`, `P.end.NAME`, `P.duration` and `P.integral(EXPR)`".to_string(),
+                };
                 self.report(
-                    Diagnostic::error("E0209", format!("`{}` is a phase; use `{0}.start.x`, `{0}.end.x` or `{0}.duration`", parts[0].name))
-                        .with_primary(span, "not a phase value")
-                        .with_help("phase values are `P.start.NAME`, `P.end.NAME`, `P.duration` and `P.integral(EXPR)`"),
+                    Diagnostic::error(
+                        "E0209",
+                        format!(
+                            "`{}` is a phase; use `{0}.start.x`, `{0}.end.x` or `{0}.duration`",
+                            parts[0].name
+                        ),
+                    )
+                    .with_primary(span, "not a phase value")
+                    .with_help(help),
                 );
                 error_expr(span)
             }

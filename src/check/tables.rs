@@ -109,7 +109,10 @@ impl Checker<'_> {
                     self.report(
                         Diagnostic::error("E0707", format!("unknown table option `{other}`"))
                             .with_primary(opt.span, "not an interpolation method or outside rule")
-                            .with_help("methods: `pchip` (the default), `linear`, `spline`; outside the table: `clamp` (the default), `extrapolate`, `strict`"),
+                            .with_help(match super::suggest::closest(other, ["pchip", "linear", "spline", "clamp", "extrapolate", "strict"].into_iter()) {
+                                Some(s) => format!("did you mean `{s}`?"),
+                                None => "methods: `pchip` (the default), `linear`, `spline`; outside the table: `clamp` (the default), `extrapolate`, `strict`".to_string(),
+                            }),
                     );
                     ok = false;
                 }

@@ -37,17 +37,17 @@ pub(super) struct Found<'a> {
     pub item: bool,
 }
 
-impl Found<'_> {
-    fn rest(&self) -> &str {
+impl<'a> Found<'a> {
+    fn rest(&self) -> &'a str {
         self.text.get(self.pos..).unwrap_or("")
     }
 
-    fn before(&self) -> &str {
+    fn before(&self) -> &'a str {
         self.text.get(..self.pos).unwrap_or("")
     }
 
     /// The word (letters, digits, `_`) at the error, if one starts there.
-    fn word(&self) -> Option<&str> {
+    fn word(&self) -> Option<&'a str> {
         let rest = self.rest();
         let len = rest
             .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
@@ -96,6 +96,11 @@ pub(super) fn add_hints(diag: Diagnostic, f: &Found) -> Diagnostic {
             ));
         }
     }
+    if rest.starts_with('[') && f.before().trim_end().ends_with(']') {
+        return diag.with_help(
+            "a unit follows a number, not an interval: `in [0.01 [s], 1 [s]]` (a plain number takes the declared unit)",
+        );
+    }
     if rest.starts_with(":=") {
         return diag.with_help("a value is given with `=`, not `:=`");
     }
@@ -118,7 +123,73 @@ pub(super) fn add_hints(diag: Diagnostic, f: &Found) -> Diagnostic {
             return diag.with_help(format!("did you mean `{k}`?"));
         }
     }
+    if let Some((number, word)) = number_then_word(f) {
+        let help = format!("a number's unit is written in brackets: `{number} [{word}]`");
+        // The word's offset in the file (both are slices of `f.text`).
+        let at = word.as_ptr() as usize - f.text.as_ptr() as usize;
+        if at == f.pos {
+            return diag.with_help(help);
+        }
+        // Found further on (the next line's `}`): the bare unit is the cause.
+        let found = diag
+            .primary_span()
+            .unwrap_or(Span::new(f.file, f.pos..f.pos));
+        return Diagnostic::error(
+            "E0101",
+            format!("a unit without brackets: `{number} {word}`"),
+        )
+        .with_primary(Span::new(f.file, at..at + word.len()), "not in brackets")
+        .with_secondary(found, "the parser stopped here")
+        .with_help(help);
+    }
     diag
+}
+
+/// A number followed by a bare word (`600 km`) just before the error, or at it: a unit
+/// without its brackets.
+fn number_then_word<'a>(f: &Found<'a>) -> Option<(&'a str, &'a str)> {
+    // The code before the error on its line, or on the last line with code before it.
+    let code_of = |line: &'a str| line.split("//").next().unwrap_or("").trim_end();
+    let before = f.text.get(..f.pos)?;
+    let mut lines = before.rsplit('\n');
+    let current = lines.next().unwrap_or("");
+    let (text, word_at_error) = match (code_of(current), f.word()) {
+        (c, Some(w))
+            if c.ends_with(|ch: char| ch.is_ascii_digit()) && current.ends_with([' ', '\t']) =>
+        {
+            (current, Some(w))
+        }
+        (c, _) if !c.trim().is_empty() => (c, None),
+        _ => (lines.map(code_of).find(|l| !l.trim().is_empty())?, None),
+    };
+    let (head, word) = match word_at_error {
+        // The unit as written from the error on: `m/s^2`.
+        Some(w) => {
+            let rest = f.rest();
+            let len = rest
+                .find(|c: char| !(c.is_ascii_alphanumeric() || "*/^-".contains(c)))
+                .unwrap_or(rest.len());
+            (text, rest.get(..len).unwrap_or(w))
+        }
+        None => {
+            let word_start = text
+                .rfind(|c: char| !c.is_ascii_alphabetic())
+                .map_or(0, |i| i + 1);
+            let word = text.get(word_start..)?;
+            (text.get(..word_start)?, word)
+        }
+    };
+    if word.is_empty() || !head.ends_with(' ') {
+        return None;
+    }
+    let head = head.trim_end();
+    let number_start = head
+        .rfind(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e'))
+        .map_or(0, |i| i + 1);
+    let number = head.get(number_start..)?;
+    number
+        .starts_with(|c: char| c.is_ascii_digit())
+        .then_some((number, word))
 }
 
 /// Words of other languages that have a spelling here.

@@ -351,8 +351,18 @@ impl Checker<'_> {
         decl: &ast::ModelDecl,
     ) -> Vec<ir::Let> {
         let mut lets = Vec::new();
+        ctx.later = decl
+            .body
+            .iter()
+            .filter_map(|stmt| match stmt {
+                ast::ModelStmt::Let(l) => Some((l.name.name.clone(), l.name.span)),
+                _ => None,
+            })
+            .collect();
         for stmt in &decl.body {
             if let ast::ModelStmt::Let(l) = stmt {
+                // The lets below this one are not in scope in its value.
+                ctx.later.retain(|(_, at)| *at != l.name.span);
                 mc.ok &= mc.fresh(self, &l.name);
                 let (e, ty) = self.num_expr(&l.value, ctx);
                 mc.ok &= ty != Ty::Error;

@@ -301,7 +301,11 @@ impl Checker<'_> {
                         "E0707",
                         format!("unknown control parametrisation `{other}`"),
                     )
-                    .with_primary(cp.kind.span, "expected `linear` or `constant`"),
+                    .with_primary(cp.kind.span, "expected `linear` or `constant`")
+                    .with_help(match suggest::closest(other, ["linear", "constant"].into_iter()) {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None => "a control is `linear` (piecewise linear) or `constant` (piecewise constant) between its knots".to_string(),
+                    }),
                 );
                 None
             }
