@@ -154,3 +154,23 @@ fn explain_knows_every_code_with_examples_wrapped_to_the_terminal() {
         );
     }
 }
+
+#[test]
+fn solve_json_on_a_transcription_error_prints_the_diagnostic() {
+    let dir = cli_common::scratch("transcription-json");
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let file = dir.join("no_end.ocp");
+    std::fs::write(
+        &file,
+        "model m {\n  state x [m]\n  control u [m/s] in [-1, 1]\n  der x = u\n}\nphase p: m {\n  start = 0 [s]\n}\nminimize p.end.x\n",
+    )
+    .expect("write");
+    let path = file.display().to_string();
+    let (code, stdout, _) = ocp(&["solve", "--json", &path]);
+    assert_eq!(code, 1);
+    let doc: serde_json::Value = serde_json::from_str(&stdout).expect("one JSON document");
+    assert_eq!(doc["status"], "transcription_error");
+    assert_eq!(doc["diagnostics"][0]["code"], "E1106");
+    assert_eq!(doc["diagnostics"][0]["line"].as_u64(), Some(6));
+    let _ = std::fs::remove_dir_all(&dir);
+}
