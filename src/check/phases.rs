@@ -430,7 +430,18 @@ impl Checker<'_> {
             )
             .collect();
         let mut diag = Diagnostic::error("E0506", message).with_primary(name.span, label);
-        if let Some(s) = suggest::closest_or_prefix(&name.name, names.iter().copied()) {
+        // A variable of the model is no typo: say what to write instead.
+        let of_the_model = what.as_ref().is_some_and(|w| w.contains(" of model "));
+        let is_control = m.controls.iter().any(|c| c.name == name.name);
+        let suggestion = (!of_the_model)
+            .then(|| suggest::closest_or_prefix(&name.name, names.iter().copied()))
+            .flatten();
+        if let (SetTarget::Initial, true) = (target, is_control) {
+            diag = diag.with_help(format!(
+                "a control's value at the start is a constraint: `{} == ...`",
+                name.name
+            ));
+        } else if let Some(s) = suggestion {
             diag = diag.with_help(format!("did you mean `{s}`?"));
         } else if !names.is_empty() {
             let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();

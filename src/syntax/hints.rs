@@ -116,6 +116,11 @@ pub(super) fn add_hints(diag: Diagnostic, f: &Found) -> Diagnostic {
         return diag.with_help("comments start with `//`");
     }
     if let Some(word) = f.word() {
+        if word == "guess" && f.expects("`der`") {
+            return diag.with_help(
+                "a model has no guesses: a phase gives them, `guess { m = 1 [kg] }` in its body",
+            );
+        }
         if let Some(hint) = foreign_word(word) {
             return diag.with_help(hint);
         }

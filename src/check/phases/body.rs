@@ -319,8 +319,15 @@ impl Checker<'_> {
                     format!("`{}` is not a control of model `{}`", c.name, m.name),
                 )
                 .with_primary(c.span, "not a control");
-                if let Some(s) = suggest::closest(&c.name, names.into_iter()) {
+                if let Some(s) = suggest::closest_or_prefix(&c.name, names.iter().copied()) {
                     diag = diag.with_help(format!("did you mean `{s}`?"));
+                } else if !names.is_empty() {
+                    let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+                    diag = diag.with_help(format!(
+                        "the controls of model `{}`: {}",
+                        m.name,
+                        list.join(", ")
+                    ));
                 }
                 self.report(diag);
                 continue;
