@@ -277,7 +277,7 @@ const b = sqrt(a)
     Code {
         code: "E0306",
         title: "derivative with the wrong dimension",
-        text: "`der x = e` needs `e` in the state's unit per second: a state in `m` has a derivative in `m/s`, a mass in `kg` one in `kg/s`.",
+        text: "`der x = e` needs `e` in the state's unit per second: a state in `m` has a derivative in `m/s`, a mass in `kg` one in `kg/s`. A state declared without a unit is dimensionless; when its derivative has a dimension, the error says that the unit is missing (`state h` with `der h = v` in `m/s` needs `state h [m]`), and the model's other expressions are checked with that unit.",
         wrong: r#"model fall {
   state h [m]
   state v [m/s]
