@@ -82,6 +82,11 @@ pub(crate) struct Ctx {
     pub place: &'static str,
     /// The model whose states and controls the locals are (in a phase or its blocks).
     pub model: Option<ir::ModelId>,
+    /// Locals whose definition failed (a let with an error): their uses are errors already
+    /// reported, not dimensionless values that would add errors of their own.
+    pub failed: Vec<Local>,
+    /// Lets defined further down (not yet in scope), to say so when one is used too early.
+    pub later: Vec<(String, Span)>,
 }
 
 impl Ctx {
@@ -96,6 +101,8 @@ impl Ctx {
             forbidden: Vec::new(),
             place,
             model: None,
+            failed: Vec::new(),
+            later: Vec::new(),
         }
     }
 
@@ -434,8 +441,32 @@ impl Checker<'_> {
             format!("cannot find `{}` in this scope", name.name),
         )
         .with_primary(name.span, "not found");
+        if let Some((_, at)) = ctx.later.iter().find(|(n, _)| *n == name.name) {
+            self.report(
+                diag.with_secondary(*at, "defined here, further down")
+                    .with_help(format!(
+                        "lets are defined in order: move `let {}` above its first use",
+                        name.name
+                    )),
+            );
+            return;
+        }
+        // A typo of any name; failing that, an abbreviation or extension of a local name
+        // (`mass` for the state `m`), with the states and controls in scope listed.
+        let locals = ctx
+            .locals
+            .iter()
+            .map(|l| l.name.as_str())
+            .chain(ctx.time.then_some("t"));
         if let Some(s) = suggest::closest(&name.name, candidates.iter().map(String::as_str)) {
             diag = diag.with_help(format!("did you mean `{s}`?"));
+        } else {
+            if let Some(note) = variables_in_scope(ctx) {
+                diag = diag.with_note(note);
+            }
+            if let Some(s) = suggest::closest_or_prefix(&name.name, locals) {
+                diag = diag.with_help(format!("did you mean `{s}`?"));
+            }
         }
         self.report(diag);
     }
@@ -445,6 +476,9 @@ impl Checker<'_> {
         let first = &path.parts[0];
         if path.parts.len() == 1 {
             if let Some(l) = ctx.locals.iter().rev().find(|l| l.name == first.name) {
+                if ctx.failed.contains(&l.local) {
+                    return error_expr(span);
+                }
                 let ty = Ty::Num(l.dim);
                 return (ir_expr(ExprKind::Local(l.local), ty, span), ty);
             }
@@ -704,8 +738,16 @@ impl Checker<'_> {
                             ),
                         )
                         .with_primary(var.span, "not in the phase's model");
-                        if let Some(s) = suggest::closest(&var.name, names.into_iter()) {
+                        if let Some(s) = suggest::closest_or_prefix(&var.name, names.into_iter()) {
                             diag = diag.with_help(format!("did you mean `{s}`?"));
+                        }
+                        let phase_ctx = Ctx {
+                            locals: locals.clone(),
+                            ..Ctx::new(ctx.module, "a phase")
+                        };
+                        if let Some(note) = variables_in_scope(&phase_ctx) {
+                            diag = diag
+                                .with_note(note.replace("in scope here", "in the phase's model"));
                         }
                         self.report(diag);
                         error_expr(span)
@@ -713,10 +755,31 @@ impl Checker<'_> {
                 }
             }
             _ => {
+                // `ascent.h` for a variable `h` of the phase's model: the point is missing.
+                let var =
+                    member.filter(|m| {
+                        parts.len() == 2
+                            && self.phase_models.get(phase).copied().flatten().is_some_and(
+                                |model| self.model_locals(model).iter().any(|l| l.name == *m),
+                            )
+                    });
+                let help = match var {
+                    Some(v) => format!(
+                        "did you mean `{0}.end.{v}` (or `{0}.start.{v}`)?",
+                        parts[0].name
+                    ),
+                    None => "phase values are `P.start.NAME`, `P.end.NAME`, `P.duration` and `P.integral(EXPR)`".to_string(),
+                };
                 self.report(
-                    Diagnostic::error("E0209", format!("`{}` is a phase; use `{0}.start.x`, `{0}.end.x` or `{0}.duration`", parts[0].name))
-                        .with_primary(span, "not a phase value")
-                        .with_help("phase values are `P.start.NAME`, `P.end.NAME`, `P.duration` and `P.integral(EXPR)`"),
+                    Diagnostic::error(
+                        "E0209",
+                        format!(
+                            "`{}` is a phase; use `{0}.start.x`, `{0}.end.x` or `{0}.duration`",
+                            parts[0].name
+                        ),
+                    )
+                    .with_primary(span, "not a phase value")
+                    .with_help(help),
                 );
                 error_expr(span)
             }
@@ -768,4 +831,31 @@ pub(crate) fn cmp_op(op: ast::CmpOp) -> ir::CmpOp {
         ast::CmpOp::Gt => ir::CmpOp::Gt,
         ast::CmpOp::Ge => ir::CmpOp::Ge,
     }
+}
+
+/// "in scope here: states `h`, `v`, `m`; control `T`", for an unresolved name where a model's
+/// variables are in scope.
+fn variables_in_scope(ctx: &Ctx) -> Option<String> {
+    let list = |want: fn(&Local) -> bool| -> Vec<String> {
+        ctx.locals
+            .iter()
+            .filter(|l| want(&l.local))
+            .map(|l| format!("`{}`", l.name))
+            .collect()
+    };
+    let states = list(|l| matches!(l, Local::State(_)));
+    let controls = list(|l| matches!(l, Local::Control(_)));
+    let part = |v: &[String], one: &str, many: &str| match v.len() {
+        0 => None,
+        1 => Some(format!("{one} {}", v[0])),
+        _ => Some(format!("{many} {}", v.join(", "))),
+    };
+    let parts: Vec<String> = [
+        part(&states, "state", "states"),
+        part(&controls, "control", "controls"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    (!parts.is_empty()).then(|| format!("in scope here: {}", parts.join("; ")))
 }

@@ -9,41 +9,43 @@ use std::path::Path;
 /// for a file named on the command line.
 pub fn read(world: &dyn World, path: &Path, at: Span) -> Result<String, Diagnostic> {
     let shown = path.display();
-    let bytes =
-        match world.read(path) {
-            Ok(bytes) => bytes,
-            Err(ReadError::NotFound) => return Err(located(
+    let bytes = match world.read(path) {
+        Ok(bytes) => bytes,
+        Err(ReadError::NotFound) => {
+            let d = located(
                 Diagnostic::error("E0904", format!("cannot find file `{shown}`")),
                 at,
                 "no such file",
+            );
+            return Err(match similar_file(world, path) {
+                    Some(name) => d.with_help(format!("did you mean `{name}`? (a file in the same folder)")),
+                    None => d.with_help("check the path; relative imports are resolved from the importing file's folder"),
+                });
+        }
+        Err(ReadError::Directory) => {
+            return Err(located(
+                Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
+                at,
+                "a directory",
             )
-            .with_help(
-                "check the path; relative imports are resolved from the importing file's folder",
-            )),
-            Err(ReadError::Directory) => {
-                return Err(located(
-                    Diagnostic::error("E0905", format!("`{shown}` is a directory, not a file")),
-                    at,
-                    "a directory",
-                )
-                .with_help("name a `.ocp` file"))
-            }
-            Err(ReadError::TooLarge(len)) => {
-                return Err(located(
-                    Diagnostic::error("E0907", format!("`{shown}` is too large ({len} bytes)")),
-                    at,
-                    "too large",
-                )
-                .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")))
-            }
-            Err(ReadError::Io(e)) => {
-                return Err(located(
-                    Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
-                    at,
-                    "cannot be read",
-                ))
-            }
-        };
+            .with_help("name a `.ocp` file"))
+        }
+        Err(ReadError::TooLarge(len)) => {
+            return Err(located(
+                Diagnostic::error("E0907", format!("`{shown}` is too large ({len} bytes)")),
+                at,
+                "too large",
+            )
+            .with_note(format!("the limit is {MAX_FILE_BYTES} bytes")))
+        }
+        Err(ReadError::Io(e)) => {
+            return Err(located(
+                Diagnostic::error("E0904", format!("cannot read `{shown}`: {e}")),
+                at,
+                "cannot be read",
+            ))
+        }
+    };
     decode(&shown.to_string(), bytes, at)
 }
 
@@ -100,4 +102,12 @@ fn located(diag: Diagnostic, at: Span, label: &str) -> Diagnostic {
     } else {
         diag.with_primary(at, label)
     }
+}
+
+/// A file beside the missing `path` whose name is close to its name (`dual_gto_comon.ocp` →
+/// `dual_gto_common.ocp`).
+fn similar_file(world: &dyn World, path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let names = world.file_names(path.parent()?);
+    crate::diag::suggest::closest(name, names.iter().map(String::as_str)).map(str::to_string)
 }

@@ -17,6 +17,20 @@ mod suggest;
 mod tables;
 mod units;
 
+/// For an unknown `--set KEY=...` key (neither a setting nor a parameter of `program`), the
+/// setting or parameter meant; `None` for a known key or when nothing is close.
+pub fn suggest_set_key(key: &str, program: &ir::Program) -> Option<String> {
+    if crate::settings::find(key).is_some() || program.params.iter().any(|p| p.name == key) {
+        return None;
+    }
+    mission::suggest_setting(key)
+        .map(str::to_string)
+        .or_else(|| {
+            suggest::closest_or_prefix(key, program.params.iter().map(|p| p.name.as_str()))
+                .map(str::to_string)
+        })
+}
+
 use crate::diag::{Diagnostic, Diagnostics, FileId, SourceMap, Span};
 use crate::ir::{self, Program};
 use crate::syntax::{self, ast};
@@ -71,13 +85,43 @@ fn check_text(
     let mut checker = Checker::new(world, sources);
     let file = checker.sources.add(name, text);
     let root = checker.load_module(origin, file);
-    checker.check_all(root);
+    // A file that could not be read or parsed leaves its items undefined: checking the rest
+    // would report each use of them as one more error after the cause.
+    if !checker
+        .diags
+        .iter()
+        .any(|d| d.is_error() && is_load_failure(d.code))
+    {
+        checker.check_all(root);
+    }
     let Checker { diags, program, .. } = checker;
     if diags.iter().any(|d| d.is_error()) {
         Err(diags)
     } else {
         Ok((program, diags))
     }
+}
+
+/// Whether `code` says that a file (the mission, an import or an include) could not be read
+/// or parsed.
+fn is_load_failure(code: &str) -> bool {
+    matches!(
+        code,
+        "E0101"
+            | "E0102"
+            | "E0103"
+            | "E0104"
+            | "E0105"
+            | "E0203"
+            | "E0205"
+            | "E0901"
+            | "E0902"
+            | "E0903"
+            | "E0904"
+            | "E0905"
+            | "E0906"
+            | "E0907"
+    )
 }
 
 /// Where a module's file lives: on disk, or inside the stdlib (path relative to `stdlib/`).
@@ -132,7 +176,7 @@ pub(crate) enum Symbol {
 }
 
 impl Symbol {
-    fn kind_name(self) -> &'static str {
+    pub(crate) fn kind_name(self) -> &'static str {
         match self {
             Symbol::Const(_) => "a constant",
             Symbol::Fn(_) => "a function",

@@ -7,7 +7,7 @@
 //! the snapshot tests hold that order, so the steps must not be reordered.
 
 use super::super::expr::{error_expr, Ctx, LocalName, Ty, UnitOf};
-use super::super::{Checker, ModuleId};
+use super::super::{suggest, Checker, ModuleId};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim, Local};
 use crate::syntax::ast;
@@ -18,6 +18,16 @@ use std::collections::HashMap;
 struct ModelCheck {
     ok: bool,
     seen: HashMap<String, Span>,
+    /// The dimension of each state's derivative as written (`None` where it failed), and
+    /// the derivative's span: what a state declared without a unit would be.
+    der_dims: Vec<Option<(Dim, Span)>>,
+    /// Dimensions for states declared without a unit, inferred from their derivatives.
+    inferred: HashMap<String, Dim>,
+    /// The states' names in order.
+    seen_states: Vec<String>,
+    /// States that a `der` of an unknown name was taken to mean (`der mass` for `m`): their
+    /// missing derivative is that error, not another.
+    claimed: Vec<usize>,
 }
 
 impl ModelCheck {
@@ -49,12 +59,72 @@ struct Declared<'a> {
 
 impl Checker<'_> {
     /// Checks model `id` into `program.models[id]`.
+    ///
+    /// A state declared without a unit is dimensionless; when the model then has errors and
+    /// such a state's derivative has a dimension (`der h = v` with `v` in `m/s`), the missing
+    /// unit is the likely cause: it is reported alone, first, and the model is checked again
+    /// with the state in the unit its derivative implies, so that every use of the state does
+    /// not add one more error.
     pub(crate) fn check_model(&mut self, id: ir::ModelId) {
+        let before = self.diags.len();
+        let first = self.check_model_pass(id, HashMap::new());
+        if !self.diags[before..].iter().any(Diagnostic::is_error) {
+            return;
+        }
+        let decl = self.models[id].decl.clone();
+        let mut causes = Vec::new();
+        let mut inferred = HashMap::new();
+        let unitless = decl.body.iter().filter_map(|stmt| match stmt {
+            ast::ModelStmt::State(s) if s.unit.is_none() => Some(s),
+            _ => None,
+        });
+        for s in unitless {
+            let Some(k) = first.seen_states.iter().position(|n| *n == s.name.name) else {
+                continue;
+            };
+            let Some((der_dim, der_span)) = first.der_dims.get(k).copied().flatten() else {
+                continue;
+            };
+            let dim = der_dim.times(Dim::TIME);
+            if dim.is_none() {
+                continue;
+            }
+            causes.push(
+                Diagnostic::error(
+                    "E0306",
+                    format!(
+                        "state `{}` has no unit, but its derivative is {}",
+                        s.name.name,
+                        der_dim.describe()
+                    ),
+                )
+                .with_primary(s.name.span, "declared without a unit (dimensionless)")
+                .with_secondary(der_span, format!("this is {}", der_dim.describe()))
+                .with_help(format!("declare its unit: `state {} [{dim}]`", s.name.name)),
+            );
+            inferred.insert(s.name.name.clone(), dim);
+        }
+        if causes.is_empty() {
+            return;
+        }
+        self.diags.truncate(before);
+        self.diags.extend(causes);
+        self.check_model_pass(id, inferred);
+        self.models[id].ok = false;
+    }
+
+    /// One check of model `id` into `program.models[id]`, with `inferred` dimensions for
+    /// states declared without a unit.
+    fn check_model_pass(&mut self, id: ir::ModelId, inferred: HashMap<String, Dim>) -> ModelCheck {
         let decl = self.models[id].decl.clone();
         let module = self.models[id].module;
         let mut mc = ModelCheck {
             ok: true,
             seen: HashMap::new(),
+            der_dims: Vec::new(),
+            inferred,
+            seen_states: Vec::new(),
+            claimed: Vec::new(),
         };
         let args = self.model_args(&mut mc, module, &decl);
         let mut ctx = Ctx::new(module, "a model");
@@ -105,6 +175,7 @@ impl Checker<'_> {
             span: decl.name.span,
         };
         self.models[id].ok = mc.ok;
+        mc
     }
 
     /// The arguments: defaults may use constants and parameters.
@@ -161,10 +232,20 @@ impl Checker<'_> {
             match stmt {
                 ast::ModelStmt::State(s) => {
                     mc.ok &= mc.fresh(self, &s.name);
-                    let unit = self.declared_unit(s.unit.as_ref()).unwrap_or_else(|| {
-                        mc.ok = false;
-                        dimensionless()
-                    });
+                    let unit = match mc.inferred.get(&s.name.name) {
+                        Some(&dim) => UnitOf {
+                            unit: ir::DeclaredUnit {
+                                text: dim.to_string(),
+                                factor: 1.0,
+                            },
+                            dim,
+                        },
+                        None => self.declared_unit(s.unit.as_ref()).unwrap_or_else(|| {
+                            mc.ok = false;
+                            dimensionless()
+                        }),
+                    };
+                    mc.seen_states.push(s.name.name.clone());
                     states.push((s, unit));
                 }
                 ast::ModelStmt::Control(c) => {
@@ -270,11 +351,24 @@ impl Checker<'_> {
         decl: &ast::ModelDecl,
     ) -> Vec<ir::Let> {
         let mut lets = Vec::new();
+        ctx.later = decl
+            .body
+            .iter()
+            .filter_map(|stmt| match stmt {
+                ast::ModelStmt::Let(l) => Some((l.name.name.clone(), l.name.span)),
+                _ => None,
+            })
+            .collect();
         for stmt in &decl.body {
             if let ast::ModelStmt::Let(l) = stmt {
+                // The lets below this one are not in scope in its value.
+                ctx.later.retain(|(_, at)| *at != l.name.span);
                 mc.ok &= mc.fresh(self, &l.name);
                 let (e, ty) = self.num_expr(&l.value, ctx);
                 mc.ok &= ty != Ty::Error;
+                if ty == Ty::Error {
+                    ctx.failed.push(Local::ModelLet(lets.len()));
+                }
                 ctx.locals.push(LocalName {
                     name: l.name.name.clone(),
                     local: Local::ModelLet(lets.len()),
@@ -300,6 +394,7 @@ impl Checker<'_> {
     ) -> Vec<Option<(ir::Expr, Span)>> {
         let ir_states = declared.states;
         let mut ders: Vec<Option<(ir::Expr, Span)>> = vec![None; ir_states.len()];
+        mc.der_dims = vec![None; ir_states.len()];
         for stmt in &decl.body {
             if let ast::ModelStmt::Der { name, value, span } = stmt {
                 let (e, ty) = self.num_expr(value, ctx);
@@ -313,16 +408,30 @@ impl Checker<'_> {
                     } else {
                         "not defined in this model"
                     };
+                    let meant = (what == "not defined in this model")
+                        .then(|| {
+                            let names = ir_states.iter().map(|s| s.name.as_str());
+                            suggest::closest_or_prefix(&name.name, names)
+                        })
+                        .flatten()
+                        .and_then(|s| ir_states.iter().position(|x| x.name == s));
+                    let help = match meant {
+                        Some(k) => {
+                            mc.claimed.push(k);
+                            format!("did you mean `der {}`?", ir_states[k].name)
+                        }
+                        None => format!(
+                            "declare it with `state {} [unit]`, or remove this derivative",
+                            name.name
+                        ),
+                    };
                     self.report(
                         Diagnostic::error(
                             "E0503",
                             format!("`der {}`: `{}` is not a state", name.name, name.name),
                         )
                         .with_primary(name.span, what)
-                        .with_help(format!(
-                            "declare it with `state {} [unit]`, or remove this derivative",
-                            name.name
-                        )),
+                        .with_help(help),
                     );
                     mc.ok = false;
                     continue;
@@ -339,6 +448,9 @@ impl Checker<'_> {
                     );
                     mc.ok = false;
                     continue;
+                }
+                if let Ty::Num(d) = ty {
+                    mc.der_dims[idx] = Some((d, value.span));
                 }
                 let want = ir_states[idx].dim.per(Dim::TIME);
                 if ty != Ty::Error && !ty.fits(want) {
@@ -373,6 +485,9 @@ impl Checker<'_> {
         for (i, d) in ders.into_iter().enumerate() {
             match d {
                 Some((e, _)) => ir_ders.push(e),
+                None if mc.claimed.contains(&i) => {
+                    ir_ders.push(error_expr(ir_states[i].span).0);
+                }
                 None => {
                     self.report(
                         Diagnostic::error(

@@ -8,7 +8,7 @@
 
 use super::super::expr::{Ctx, Ty, UnitOf};
 use super::super::{suggest, Checker, ModuleId};
-use super::{uniform, DEFAULT_NODES};
+use super::{uniform, SetTarget, DEFAULT_NODES};
 use crate::diag::{Diagnostic, Span};
 use crate::ir::{self, Dim};
 use crate::syntax::ast;
@@ -224,7 +224,7 @@ impl Checker<'_> {
                         );
                         body.phase.initial_fixed.push((i, e));
                     }
-                    None => self.not_a_state(name, m, "fixed in `initial`"),
+                    None => self.not_a_state(name, m, scope.module, SetTarget::Initial),
                 }
             } else if let Some(ic) = self.constraint(c, &scope.event_ctx, "an initial constraint") {
                 body.initial.push(ic);
@@ -301,7 +301,11 @@ impl Checker<'_> {
                         "E0707",
                         format!("unknown control parametrisation `{other}`"),
                     )
-                    .with_primary(cp.kind.span, "expected `linear` or `constant`"),
+                    .with_primary(cp.kind.span, "expected `linear` or `constant`")
+                    .with_help(match suggest::closest(other, ["linear", "constant"].into_iter()) {
+                        Some(s) => format!("did you mean `{s}`?"),
+                        None => "a control is `linear` (piecewise linear) or `constant` (piecewise constant) between its knots".to_string(),
+                    }),
                 );
                 None
             }
@@ -315,8 +319,15 @@ impl Checker<'_> {
                     format!("`{}` is not a control of model `{}`", c.name, m.name),
                 )
                 .with_primary(c.span, "not a control");
-                if let Some(s) = suggest::closest(&c.name, names.into_iter()) {
+                if let Some(s) = suggest::closest_or_prefix(&c.name, names.iter().copied()) {
                     diag = diag.with_help(format!("did you mean `{s}`?"));
+                } else if !names.is_empty() {
+                    let list: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+                    diag = diag.with_help(format!(
+                        "the controls of model `{}`: {}",
+                        m.name,
+                        list.join(", ")
+                    ));
                 }
                 self.report(diag);
                 continue;
@@ -438,7 +449,7 @@ impl Checker<'_> {
                         span: name.span,
                     });
                 }
-                None => self.not_a_state(name, m, "guessed (guesses are for states and controls)"),
+                None => self.not_a_state(name, m, scope.module, SetTarget::Guess),
             }
         }
     }
