@@ -4,6 +4,7 @@
 
 mod output;
 mod solve;
+mod test;
 mod wrap;
 
 use clap::{Parser, Subcommand};
@@ -71,6 +72,18 @@ enum Command {
         /// Write one CSV per phase into DIR.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+    },
+    /// Snapshot-test missions: solve each `.ocp` file under PATHS, compare with its `.snap`
+    /// file beside it and its `// expect:` lines; exit 1 if any fails (docs/testing.md).
+    Test {
+        /// Mission files or folders to search (default: the current folder).
+        paths: Vec<PathBuf>,
+        /// Write the new snapshot of each mission whose snapshot is missing or differs.
+        #[arg(long)]
+        update: bool,
+        /// Run only the missions whose file stem contains NAME.
+        #[arg(long, value_name = "NAME")]
+        filter: Option<String>,
     },
     /// Print the long explanation of an error code or a setting key, e.g. `ocp explain E0301`,
     /// `ocp explain sqp.tolerance`.
@@ -144,6 +157,11 @@ pub(crate) fn main() -> i32 {
             warm_start,
             set,
         }),
+        Command::Test {
+            paths,
+            update,
+            filter,
+        } => test::run_test(&paths, update, filter.as_deref()),
         Command::Simulate { file, out } => solve::run_simulate(&file, out.as_deref()),
         Command::Explain { code } => match ocp::explain(&code) {
             Some(text) => {

@@ -22,8 +22,14 @@
 //! library); each stage's work stays in its module. Does not touch the terminal or write files:
 //! that is the binary's.
 
+mod expect;
+mod mission_test;
+mod snapshot;
 mod summary;
 
+pub use expect::{parse_expectations, ExpectError, Expectation, Quantity, Tolerance};
+pub use mission_test::{find_missions, run_missions, MalformedExpect, MissionTest};
+pub use snapshot::{line_diff, snapshot_body, snapshot_file, snapshot_path, snapshot_text};
 pub use summary::{compile_summary, program_summary};
 
 use crate::builtins::BuiltinLibrary;
@@ -57,7 +63,11 @@ pub struct Session {
 impl Session {
     /// A session over `world`.
     pub fn new(world: impl World + 'static) -> Session {
-        let world: Arc<dyn World> = Arc::new(world);
+        Session::over(Arc::new(world))
+    }
+
+    /// A session over a shared world (one per thread of `run_missions`).
+    pub fn over(world: Arc<dyn World>) -> Session {
         let library = builtin_library(world.clone());
         Session {
             world,

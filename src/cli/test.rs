@@ -1,0 +1,104 @@
+//! `ocp test`: finds the missions under the given paths, runs their snapshot tests in parallel
+//! (the library's `session::run_missions`), prints one line per mission, the problems and the
+//! snapshot diff of each failure and the summary line; with `--update`, writes the new
+//! snapshots (each atomically: a temporary file beside it, then a rename).
+
+use super::{EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
+use ocp::session::{find_missions, run_missions, MissionTest};
+use ocp::{FsWorld, World};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// `ocp test PATHS [--update] [--filter NAME]`: exit 0 when every mission passes, 1 when one
+/// fails, 2 for a path that holds no mission or a malformed `// expect:` line.
+pub fn run_test(paths: &[PathBuf], update: bool, filter: Option<&str>) -> i32 {
+    let world: Arc<dyn World> = Arc::new(FsWorld::from_env());
+    let default = [PathBuf::from(".")];
+    let paths = if paths.is_empty() {
+        &default[..]
+    } else {
+        paths
+    };
+    let missions = match find_missions(world.as_ref(), paths, filter) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return EXIT_USAGE;
+        }
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let tests = match run_missions(world, &missions, threads) {
+        Ok(t) => t,
+        Err(malformed) => {
+            for m in &malformed {
+                eprintln!(
+                    "error: {}:{}: malformed `// expect:` line: {}",
+                    m.path.display(),
+                    m.line,
+                    m.message
+                );
+            }
+            return EXIT_USAGE;
+        }
+    };
+    let mut failed = Vec::new();
+    for test in &tests {
+        let shown = test.path.display();
+        if !test.passed(update) {
+            println!("FAILED  {shown}");
+            failed.push(test);
+            continue;
+        }
+        match (&test.new_snapshot, update) {
+            (Some((file, _)), true) => match write_atomically(&test.snapshot_path, file) {
+                Ok(()) => println!("updated {shown} ({})", test.snapshot_path.display()),
+                Err(e) => {
+                    println!("FAILED  {shown}");
+                    eprintln!("error: {}: {e}", test.snapshot_path.display());
+                    failed.push(test);
+                }
+            },
+            _ => println!("ok      {shown}"),
+        }
+    }
+    for test in &failed {
+        print_failure(test, update);
+    }
+    let passed = tests.len() - failed.len();
+    println!("\n{passed} passed, {} failed", failed.len());
+    if failed.is_empty() {
+        EXIT_OK
+    } else {
+        EXIT_ERRORS
+    }
+}
+
+/// A failure's problems and, unless `--update` writes it, its snapshot diff.
+fn print_failure(test: &MissionTest, update: bool) {
+    println!("\n---- {} ----", test.path.display());
+    for p in &test.problems {
+        println!("{}", p.trim_end());
+    }
+    if let (Some((_, diff)), false) = (&test.new_snapshot, update) {
+        let snap = test.snapshot_path.display();
+        if test.snapshot_path.exists() {
+            println!("snapshot {snap} differs (- stored, + new; `ocp test --update` accepts):");
+        } else {
+            println!("no snapshot {snap} (`ocp test --update` writes it):");
+        }
+        print!("{diff}");
+    }
+}
+
+/// Writes `text` to `path` through a temporary file beside it and a rename, so a reader sees
+/// the old snapshot or the new one, never part of one.
+fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let temp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    std::fs::write(&temp, text)?;
+    std::fs::rename(&temp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&temp);
+    })
+}
