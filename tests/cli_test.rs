@@ -1,5 +1,5 @@
 //! `ocp test` through the binary on a temporary folder of missions: a passing mission, a
-//! failing one with its diff, a failed expectation, a malformed `// expect:` line (exit 2),
+//! failing one with its diff, a failed expectation (a value, a status), a malformed `// expect:` line (exit 2),
 //! `--update` writing a missing snapshot, `--filter`, and an included part left out.
 
 mod cli_common;
@@ -86,6 +86,17 @@ fn an_unmet_expectation_fails_with_its_line() {
         "{stdout}"
     );
     assert!(stdout.ends_with("0 passed, 1 failed\n"), "{stdout}");
+    let status = text.replace(
+        "// expect: objective 2 rel 1e-6",
+        "// expect: status infeasible",
+    );
+    fs::write(&mission, status).expect("the mission writes");
+    let (code, stdout, _) = test_in(&dir, &[]);
+    assert_eq!(code, 1, "{stdout}");
+    assert!(
+        stdout.contains("line 6: the solve ended converged, expected infeasible"),
+        "{stdout}"
+    );
 }
 
 #[test]

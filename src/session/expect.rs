@@ -4,6 +4,7 @@
 //! ```text
 //! // expect: objective 2 rel 1e-6
 //! // expect: output apogee 35786 abs 0.5
+//! // expect: status infeasible
 //! ```
 
 /// What an expectation is about.
@@ -24,9 +25,21 @@ pub enum Tolerance {
     Abs(f64),
 }
 
-/// One `// expect:` line.
+/// One `// expect:` line: a value, or the status the solve must end with.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Expectation {
+pub enum Expectation {
+    Value(ValueExpectation),
+    /// `status WORD`: the solve ends with this status word (`infeasible`, `unbounded`, ...:
+    /// docs/solution-format.md), a failure the mission is written to show.
+    Status {
+        line: usize,
+        word: String,
+    },
+}
+
+/// `objective VALUE rel|abs TOL` or `output NAME VALUE rel|abs TOL`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueExpectation {
     /// The line's number in its file, from 1.
     pub line: usize,
     pub quantity: Quantity,
@@ -41,8 +54,26 @@ pub struct ExpectError {
     pub message: String,
 }
 
-const SYNTAX: &str = "`// expect: objective VALUE rel|abs TOL` or \
-                      `// expect: output NAME VALUE rel|abs TOL`";
+const SYNTAX: &str = "`// expect: objective VALUE rel|abs TOL`, \
+                      `// expect: output NAME VALUE rel|abs TOL` or `// expect: status WORD`";
+
+/// The status words a solve can end with (docs/solution-format.md).
+const STATUS_WORDS: &[&str] = {
+    use crate::report::solution::status::*;
+    &[
+        CONVERGED,
+        ACCEPTABLE,
+        INFEASIBLE,
+        UNBOUNDED,
+        NOT_A_MINIMUM,
+        MAX_ITERATIONS,
+        TIME_LIMIT,
+        LINE_SEARCH_FAILURE,
+        QP_FAILURE,
+        EVALUATION_ERROR,
+        INVALID_PROBLEM,
+    ]
+};
 
 /// Every `// expect:` line of `source` (a whole-line comment whose text starts with
 /// `expect:`), or every malformed one.
@@ -56,13 +87,28 @@ pub fn parse_expectations(source: &str) -> Result<Vec<Expectation>, Vec<ExpectEr
         let Some(rest) = comment.trim_start().strip_prefix("expect:") else {
             continue;
         };
-        match parse_one(rest) {
-            Ok((quantity, value, tolerance)) => found.push(Expectation {
+        let words: Vec<&str> = rest.split_whitespace().collect();
+        if let ["status", word] = words.as_slice() {
+            if STATUS_WORDS.contains(word) {
+                let word = (*word).to_string();
+                found.push(Expectation::Status { line: i + 1, word });
+            } else {
+                let known = STATUS_WORDS.join(", ");
+                let message = format!("`{word}` is not a status word (one of {known})");
+                errors.push(ExpectError {
+                    line: i + 1,
+                    message,
+                });
+            }
+            continue;
+        }
+        match parse_one(&words) {
+            Ok((quantity, value, tolerance)) => found.push(Expectation::Value(ValueExpectation {
                 line: i + 1,
                 quantity,
                 value,
                 tolerance,
-            }),
+            })),
             Err(message) => errors.push(ExpectError {
                 line: i + 1,
                 message,
@@ -77,9 +123,8 @@ pub fn parse_expectations(source: &str) -> Result<Vec<Expectation>, Vec<ExpectEr
 }
 
 /// The words after `expect:`.
-fn parse_one(rest: &str) -> Result<(Quantity, f64, Tolerance), String> {
-    let words: Vec<&str> = rest.split_whitespace().collect();
-    let (quantity, numbers) = match words.as_slice() {
+fn parse_one(words: &[&str]) -> Result<(Quantity, f64, Tolerance), String> {
+    let (quantity, numbers) = match words {
         ["objective", tail @ ..] => (Quantity::Objective, tail),
         ["output", name, tail @ ..] => (Quantity::Output((*name).to_string()), tail),
         _ => return Err(format!("expected {SYNTAX}")),
@@ -107,7 +152,7 @@ fn number(word: &str, what: &str) -> Result<f64, String> {
     }
 }
 
-impl Expectation {
+impl ValueExpectation {
     /// `Ok` if `actual` is within the tolerance, else why not.
     pub fn check(&self, actual: f64) -> Result<(), String> {
         let error = (actual - self.value).abs();
@@ -136,22 +181,29 @@ mod tests {
     #[test]
     fn good_lines_parse_and_others_are_ignored() {
         let src = "// a comment\n// expect: objective 2 rel 1e-6\nx = 1 // expect: nothing\n\
-                   //expect: output apogee 3.5e4 abs 0.5\n";
-        let found = parse_expectations(src).expect("both lines are well formed");
-        assert_eq!(found.len(), 2);
-        assert_eq!(found[0].line, 2);
-        assert_eq!(found[1].quantity, Quantity::Output("apogee".into()));
-        assert_eq!(found[1].tolerance, Tolerance::Abs(0.5));
-        assert!(found[0].check(2.000001).is_ok());
-        assert!(found[0].check(2.1).is_err());
+                   //expect: output apogee 3.5e4 abs 0.5\n\
+                   // expect: status infeasible\n";
+        let found = parse_expectations(src).expect("the lines are well formed");
+        let [Expectation::Value(a), Expectation::Value(b), Expectation::Status { line: 5, word }] =
+            found.as_slice()
+        else {
+            panic!("two values and a status: {found:?}");
+        };
+        assert_eq!(a.line, 2);
+        assert_eq!(b.quantity, Quantity::Output("apogee".into()));
+        assert_eq!(b.tolerance, Tolerance::Abs(0.5));
+        assert_eq!(word, "infeasible");
+        assert!(a.check(2.000001).is_ok());
+        assert!(a.check(2.1).is_err());
     }
 
     #[test]
     fn malformed_lines_are_errors_with_their_line() {
         let src = "\n// expect: objective two rel 1e-6\n// expect: objective 2 within 1\n\
-                   // expect: objectiv 2 rel 1\n// expect: objective 2 rel -1\n";
-        let errors = parse_expectations(src).expect_err("four malformed lines");
+                   // expect: objectiv 2 rel 1\n// expect: objective 2 rel -1\n// expect: status\n\
+                   // expect: status infeasable\n";
+        let errors = parse_expectations(src).expect_err("six malformed lines");
         let lines: Vec<usize> = errors.iter().map(|e| e.line).collect();
-        assert_eq!(lines, [2, 3, 4, 5]);
+        assert_eq!(lines, [2, 3, 4, 5, 6, 7]);
     }
 }

@@ -7,6 +7,8 @@
 use super::expect::{parse_expectations, Expectation, Quantity};
 use super::snapshot::{line_diff, snapshot_body, snapshot_file, snapshot_path, snapshot_text};
 use super::Session;
+use crate::solve::solution::status_word;
+use crate::solve::MissionOutcome;
 use crate::world::World;
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -209,28 +211,7 @@ fn run_mission(world: Arc<dyn World>, path: &Path, expected: &[Expectation]) -> 
             return test;
         }
     };
-    if !outcome.result.status.is_success() {
-        test.problems
-            .push(format!("the solve ended {:?}", outcome.result.status));
-    }
-    if !outcome.verification.passed {
-        let why = &outcome.verification.message;
-        test.problems.push(format!("verification failed: {why}"));
-    }
-    for e in expected {
-        let actual = match &e.quantity {
-            Quantity::Objective => Some(outcome.objective),
-            Quantity::Output(name) => outcome
-                .outputs
-                .iter()
-                .find(|o| &o.name == name)
-                .map(|o| o.value),
-        };
-        match actual {
-            Some(actual) => test.problems.extend(e.check(actual).err()),
-            None => (test.problems).push(format!("line {}: no such output", e.line)),
-        }
-    }
+    test.problems.extend(outcome_problems(&outcome, expected));
     let text = snapshot_text(&mission.program, &outcome);
     let stored = world
         .read(&test.snapshot_path)
@@ -242,4 +223,48 @@ fn run_mission(world: Arc<dyn World>, path: &Path, expected: &[Expectation]) -> 
         test.new_snapshot = Some((snapshot_file(path, &text), diff));
     }
     test
+}
+
+/// What is wrong with a solve's outcome: a failed status or verification (unless a
+/// `status WORD` line expects that status), and every unmet expectation.
+fn outcome_problems(outcome: &MissionOutcome, expected: &[Expectation]) -> Vec<String> {
+    let mut problems = Vec::new();
+    let word = status_word(&outcome.result.status);
+    let wanted = expected.iter().find_map(|e| match e {
+        Expectation::Status { line, word } => Some((line, word)),
+        Expectation::Value(_) => None,
+    });
+    match wanted {
+        Some((line, want)) if want != word => {
+            problems.push(format!(
+                "line {line}: the solve ended {word}, expected {want}"
+            ));
+        }
+        Some(_) => {}
+        None => {
+            if !outcome.result.status.is_success() {
+                problems.push(format!("the solve ended {word}: {}", outcome.result.status));
+            }
+            if !outcome.verification.passed {
+                let why = &outcome.verification.message;
+                problems.push(format!("verification failed: {why}"));
+            }
+        }
+    }
+    for e in expected {
+        let Expectation::Value(e) = e else { continue };
+        let actual = match &e.quantity {
+            Quantity::Objective => Some(outcome.objective),
+            Quantity::Output(name) => outcome
+                .outputs
+                .iter()
+                .find(|o| &o.name == name)
+                .map(|o| o.value),
+        };
+        match actual {
+            Some(actual) => problems.extend(e.check(actual).err()),
+            None => problems.push(format!("line {}: no such output", e.line)),
+        }
+    }
+    problems
 }

@@ -27,7 +27,9 @@ mod mission_test;
 mod snapshot;
 mod summary;
 
-pub use expect::{parse_expectations, ExpectError, Expectation, Quantity, Tolerance};
+pub use expect::{
+    parse_expectations, ExpectError, Expectation, Quantity, Tolerance, ValueExpectation,
+};
 pub use mission_test::{find_missions, run_missions, MalformedExpect, MissionTest};
 pub use snapshot::{line_diff, snapshot_body, snapshot_file, snapshot_path, snapshot_text};
 pub use summary::{compile_summary, program_summary};
