@@ -14,9 +14,10 @@ fn every_mission_in_tests_missions_matches_its_snapshot() {
     let missions = ocp::session::find_missions(world.as_ref(), &[dir], None)
         .expect("tests/missions holds missions");
     assert!(missions.len() >= 2, "{missions:?}");
-    let tests = ocp::session::run_missions(world, &missions, 2).unwrap_or_else(|malformed| {
-        panic!("malformed `// expect:` lines: {malformed:#?}");
-    });
+    let tests =
+        ocp::session::run_missions(world, &missions, 2, &|_| {}).unwrap_or_else(|malformed| {
+            panic!("malformed `// expect:` lines: {malformed:#?}");
+        });
     let failures: Vec<String> = tests
         .iter()
         .filter(|t| !t.passed(false))

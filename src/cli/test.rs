@@ -1,13 +1,13 @@
 //! `ocp test`: finds the missions under the given paths, runs their snapshot tests in parallel
-//! (the library's `session::run_missions`), prints one line per mission, the problems and the
-//! snapshot diff of each failure and the summary line; with `--update`, writes the new
-//! snapshots (each atomically: a temporary file beside it, then a rename).
+//! (the library's `session::run_missions`), prints one line per mission as it finishes, then
+//! the problems and the snapshot diff of each failure and the summary line; with `--update`,
+//! writes the new snapshots (each atomically: a temporary file beside it, then a rename).
 
 use super::{EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
 use ocp::session::{find_missions, run_missions, MissionTest};
 use ocp::{FsWorld, World};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// `ocp test PATHS [--update] [--filter NAME]`: exit 0 when every mission passes, 1 when one
 /// fails, 2 for a path that holds no mission or a malformed `// expect:` line.
@@ -27,7 +27,16 @@ pub fn run_test(paths: &[PathBuf], update: bool, filter: Option<&str>) -> i32 {
         }
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let tests = match run_missions(world, &missions, threads) {
+    // Missions whose new snapshot could not be written: failures too.
+    let unwritten = Mutex::new(Vec::new());
+    let done = |test: &MissionTest| {
+        if !finish(test, update) {
+            if let Ok(mut u) = unwritten.lock() {
+                u.push(test.path.clone());
+            }
+        }
+    };
+    let tests = match run_missions(world, &missions, threads, &done) {
         Ok(t) => t,
         Err(malformed) => {
             for m in &malformed {
@@ -41,26 +50,11 @@ pub fn run_test(paths: &[PathBuf], update: bool, filter: Option<&str>) -> i32 {
             return EXIT_USAGE;
         }
     };
-    let mut failed = Vec::new();
-    for test in &tests {
-        let shown = test.path.display();
-        if !test.passed(update) {
-            println!("FAILED  {shown}");
-            failed.push(test);
-            continue;
-        }
-        match (&test.new_snapshot, update) {
-            (Some((file, _)), true) => match write_atomically(&test.snapshot_path, file) {
-                Ok(()) => println!("updated {shown} ({})", test.snapshot_path.display()),
-                Err(e) => {
-                    println!("FAILED  {shown}");
-                    eprintln!("error: {}: {e}", test.snapshot_path.display());
-                    failed.push(test);
-                }
-            },
-            _ => println!("ok      {shown}"),
-        }
-    }
+    let unwritten = unwritten.into_inner().unwrap_or_else(|e| e.into_inner());
+    let failed: Vec<&MissionTest> = tests
+        .iter()
+        .filter(|t| !t.passed(update) || unwritten.contains(&t.path))
+        .collect();
     for test in &failed {
         print_failure(test, update);
     }
@@ -71,6 +65,28 @@ pub fn run_test(paths: &[PathBuf], update: bool, filter: Option<&str>) -> i32 {
     } else {
         EXIT_ERRORS
     }
+}
+
+/// Prints a finished mission's line (`ok`, `updated`, `FAILED`) as soon as it is ready and,
+/// with `--update`, writes its new snapshot; false if that write failed.
+fn finish(test: &MissionTest, update: bool) -> bool {
+    let shown = test.path.display();
+    if !test.passed(update) {
+        println!("FAILED  {shown}");
+        return true;
+    }
+    match (&test.new_snapshot, update) {
+        (Some((file, _)), true) => match write_atomically(&test.snapshot_path, file) {
+            Ok(()) => println!("updated {shown} ({})", test.snapshot_path.display()),
+            Err(e) => {
+                println!("FAILED  {shown}");
+                eprintln!("error: {}: {e}", test.snapshot_path.display());
+                return false;
+            }
+        },
+        _ => println!("ok      {shown}"),
+    }
+    true
 }
 
 /// A failure's problems and, unless `--update` writes it, its snapshot diff.

@@ -135,12 +135,14 @@ impl MissionTest {
     }
 }
 
-/// Tests `missions` on `threads` threads (at least one), in the order given. Every
-/// `// expect:` line is checked first: any malformed one is returned and nothing is solved.
+/// Tests `missions` on `threads` threads (at least one); `done` sees each result as it is
+/// ready (from its thread), the results come back in the order given. Every `// expect:` line
+/// is checked first: any malformed one is returned and nothing is solved.
 pub fn run_missions(
     world: Arc<dyn World>,
     missions: &[PathBuf],
     threads: usize,
+    done: &(dyn Fn(&MissionTest) + Sync),
 ) -> Result<Vec<MissionTest>, Vec<MalformedExpect>> {
     let mut expectations = Vec::new();
     let mut malformed = Vec::new();
@@ -169,6 +171,7 @@ pub fn run_missions(
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(path) = missions.get(i) else { break };
                 let test = run_mission(world.clone(), path, &expectations[i]);
+                done(&test);
                 if let Ok(mut all) = results.lock() {
                     all[i] = Some(test);
                 }
