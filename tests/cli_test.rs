@@ -65,7 +65,18 @@ fn a_changed_snapshot_fails_with_its_diff() {
     let after = fs::read_to_string(&snap).expect("the snapshot reads");
     assert!(
         after.contains("3 iterations"),
-        "without --update nothing is written"
+        "without --update the stored snapshot stays"
+    );
+    // The new one waits for review as insta's pending file, and goes once the mission passes.
+    let pending = dir.join("min_energy.snap.new");
+    let new = fs::read_to_string(&pending).expect("the pending snapshot is written");
+    assert!(new.contains("Converged, 2 iterations"), "{new}");
+    fs::write(&snap, new).expect("accepting the pending snapshot");
+    let (code, stdout, _) = test_in(&dir, &[]);
+    assert_eq!(code, 0, "{stdout}");
+    assert!(
+        !pending.exists(),
+        "a passing mission leaves no pending snapshot"
     );
 }
 

@@ -1,7 +1,9 @@
 //! `ocp test`: finds the missions under the given paths, runs their snapshot tests in parallel
 //! (the library's `session::run_missions`), prints one line per mission as it finishes, then
 //! the problems and the snapshot diff of each failure and the summary line; with `--update`,
-//! writes the new snapshots (each atomically: a temporary file beside it, then a rename).
+//! writes the new snapshots (each atomically: a temporary file beside it, then a rename);
+//! without it, a failing snapshot's new text waits beside it as `NAME.snap.new` (insta's
+//! pending file, for `cargo insta review`), removed once the mission passes.
 
 use super::{EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
 use ocp::session::{find_missions, run_missions, MissionTest};
@@ -71,9 +73,21 @@ pub fn run_test(paths: &[PathBuf], update: bool, filter: Option<&str>) -> i32 {
 /// with `--update`, writes its new snapshot; false if that write failed.
 fn finish(test: &MissionTest, update: bool) -> bool {
     let shown = test.path.display();
+    let pending = pending_path(&test.snapshot_path);
     if !test.passed(update) {
         println!("FAILED  {shown}");
+        // insta's review flow: the new snapshot waits beside the stored one as `.snap.new`,
+        // which `cargo insta review` (or `ocp test --update`) accepts.
+        if let (Some((file, _)), false) = (&test.new_snapshot, update) {
+            if let Err(e) = write_atomically(&pending, file) {
+                eprintln!("error: {}: {e}", pending.display());
+                return false;
+            }
+        }
         return true;
+    }
+    if pending.exists() {
+        let _ = std::fs::remove_file(&pending);
     }
     match (&test.new_snapshot, update) {
         (Some((file, _)), true) => match write_atomically(&test.snapshot_path, file) {
@@ -97,13 +111,30 @@ fn print_failure(test: &MissionTest, update: bool) {
     }
     if let (Some((_, diff)), false) = (&test.new_snapshot, update) {
         let snap = test.snapshot_path.display();
+        let pending = pending_path(&test.snapshot_path);
         if test.snapshot_path.exists() {
-            println!("snapshot {snap} differs (- stored, + new; `ocp test --update` accepts):");
+            println!(
+                "snapshot {snap} differs (- stored, + new, written to {}; `ocp test --update` \
+                 or `cargo insta review` accepts):",
+                pending.display()
+            );
         } else {
-            println!("no snapshot {snap} (`ocp test --update` writes it):");
+            println!(
+                "no snapshot {snap} (the new one is in {}; `ocp test --update` or `cargo insta \
+                 review` accepts it):",
+                pending.display()
+            );
         }
         print!("{diff}");
     }
+}
+
+/// Where a failing mission's new snapshot waits for review (insta's `.snap.new`).
+fn pending_path(snapshot: &Path) -> std::path::PathBuf {
+    let name = snapshot
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    snapshot.with_file_name(format!("{name}.new"))
 }
 
 /// Writes `text` to `path` through a temporary file beside it and a rename, so a reader sees
