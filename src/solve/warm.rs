@@ -183,22 +183,25 @@ pub fn apply(
     carried
 }
 
-/// Linear interpolation of (tau, values) at `t` (clamped to the ends).
-fn interpolate(tau: &[f64], values: &[f64], t: f64) -> Option<f64> {
-    if tau.is_empty() || values.is_empty() {
+/// Linear interpolation of (tau, values) at `t` (clamped to the ends; `tau` increasing).
+/// Also the mesh refinement's (`mesh/carry.rs`).
+pub(super) fn interpolate(tau: &[f64], values: &[f64], t: f64) -> Option<f64> {
+    let n = tau.len().min(values.len());
+    if n == 0 {
         return None;
     }
-    let n = tau.len().min(values.len());
     if t <= tau[0] {
         return Some(values[0]);
     }
-    for k in 1..n {
-        if t <= tau[k] {
-            let w = (t - tau[k - 1]) / (tau[k] - tau[k - 1]);
-            return Some(values[k - 1] * (1.0 - w) + values[k] * w);
-        }
+    if t >= tau[n - 1] {
+        return Some(values[n - 1]);
     }
-    Some(values[n - 1])
+    let k = tau[..n].partition_point(|&x| x < t).max(1);
+    let w = match tau[k] > tau[k - 1] {
+        true => (t - tau[k - 1]) / (tau[k] - tau[k - 1]),
+        false => 0.0,
+    };
+    Some(values[k - 1] * (1.0 - w) + values[k] * w)
 }
 
 /// A solution file's values for the variables of the mission's first layout, by meaning:

@@ -299,31 +299,9 @@ fn describe_found(text: &str, pos: usize) -> String {
     }
 }
 
-const KEYWORDS: &[&str] = &[
-    "import",
-    "include",
-    "const",
-    "fn",
-    "table",
-    "model",
-    "param",
-    "phase",
-    "branch",
-    "state",
-    "control",
-    "let",
-    "der",
-    "minimize",
-    "maximize",
-    "constraints",
-    "output",
-    "settings",
-    "solve",
-    "if",
-    "then",
-    "else",
-    "true",
-    "false",
+/// Keywords inside items; with `hints::ITEM_KEYWORDS` every keyword of the language.
+const INNER_KEYWORDS: &[&str] = &[
+    "state", "control", "let", "der", "if", "then", "else", "true", "false",
 ];
 
 fn starts_item(word: &str) -> bool {
@@ -336,5 +314,9 @@ fn keyword_at(text: &str, pos: usize) -> Option<&'static str> {
         .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
         .unwrap_or(rest.len());
     let word = &rest[..word_len];
-    KEYWORDS.iter().copied().find(|k| *k == word)
+    super::hints::ITEM_KEYWORDS
+        .iter()
+        .chain(INNER_KEYWORDS)
+        .copied()
+        .find(|k| *k == word)
 }

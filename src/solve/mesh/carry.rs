@@ -94,24 +94,14 @@ fn phase_of(plan: &Plan, phase: usize) -> Option<&PhasePlan> {
     plan.phases.iter().find(|p| p.phase == phase)
 }
 
-/// Linear interpolation of the series `(tau, value)` (sorted by tau) at `t`, constant
-/// beyond its ends.
-fn interpolate(series: &[(f64, f64)], t: f64) -> Option<f64> {
-    let (first, last) = (series.first()?, series.last()?);
-    if t <= first.0 {
-        return Some(first.1);
-    }
-    if t >= last.0 {
-        return Some(last.1);
-    }
-    let k = series.partition_point(|s| s.0 <= t).max(1);
-    let (a, b) = (series[k - 1], series[k]);
-    let w = if b.0 > a.0 {
-        (t - a.0) / (b.0 - a.0)
-    } else {
-        0.0
-    };
-    Some(a.1 * (1.0 - w) + b.1 * w)
+/// A series `(tau, value)` sorted by tau, split for `warm::interpolate`.
+fn sorted(mut pairs: Vec<(f64, f64)>) -> (Vec<f64>, Vec<f64>) {
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pairs.into_iter().unzip()
+}
+
+fn interpolate((tau, values): &(Vec<f64>, Vec<f64>), t: f64) -> Option<f64> {
+    crate::solve::warm::interpolate(tau, values, t)
 }
 
 /// Where knot `k` of `g` sits in τ, and the width it stands for.
@@ -191,13 +181,8 @@ fn values(new: &Plan, old: &Solved, states: &NodeStates) -> Vec<f64> {
 
 fn node_value(new: &Plan, old: &Solved, phase: usize, node: usize, state: usize) -> Option<f64> {
     let (np, op) = (phase_of(new, phase)?, phase_of(old.plan, phase)?);
-    let series: Vec<(f64, f64)> = op
-        .node_tau
-        .iter()
-        .zip(&op.node_var)
-        .map(|(&t, &var)| (t, old.x[var + state]))
-        .collect();
-    interpolate(&series, *np.node_tau.get(node)?)
+    let values: Vec<f64> = op.node_var.iter().map(|&var| old.x[var + state]).collect();
+    crate::solve::warm::interpolate(&op.node_tau, &values, *np.node_tau.get(node)?)
 }
 
 fn knot_value(new: &Plan, old: &Solved, phase: usize, control: usize, knot: usize) -> Option<f64> {
@@ -249,9 +234,7 @@ fn row_multipliers(new: &Plan, old: &Solved) -> Vec<f64> {
             }
         }
     }
-    for s in series.values_mut() {
-        s.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
+    let series: HashMap<_, _> = series.into_iter().map(|(k, v)| (k, sorted(v))).collect();
     let new_occ = occurrences(&new.rows.labels);
     (0..new.rows.len())
         .map(|r| {
@@ -302,9 +285,7 @@ fn bound_multipliers(new: &Plan, old: &Solved) -> Vec<f64> {
             None => {}
         }
     }
-    for s in series.values_mut() {
-        s.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
+    let series: HashMap<_, _> = series.into_iter().map(|(k, v)| (k, sorted(v))).collect();
     (0..new.vars.len())
         .map(|v| match var_place(new, v) {
             Some((phase, tau, width, which)) => series
@@ -322,15 +303,15 @@ fn bound_multipliers(new: &Plan, old: &Solved) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::interpolate;
+    use super::{interpolate, sorted};
 
     #[test]
     fn interpolation_is_linear_inside_and_constant_beyond_the_ends() {
-        let s = [(0.0, 1.0), (0.5, 2.0), (1.0, 0.0)];
+        let s = sorted(vec![(1.0, 0.0), (0.0, 1.0), (0.5, 2.0)]);
         assert_eq!(interpolate(&s, -1.0), Some(1.0));
         assert_eq!(interpolate(&s, 0.25), Some(1.5));
         assert_eq!(interpolate(&s, 0.75), Some(1.0));
         assert_eq!(interpolate(&s, 2.0), Some(0.0));
-        assert_eq!(interpolate(&[], 0.3), None);
+        assert_eq!(interpolate(&sorted(vec![]), 0.3), None);
     }
 }
